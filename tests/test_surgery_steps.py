@@ -42,6 +42,10 @@ def test_excising_removes_the_bone_its_cartilage_and_its_ligaments(wrist_constru
     gone = {lig.abbreviation for lig in wrist_construct.ligaments} - names
     assert gone == {"RSL", "DIC", "SLIL-d", "SLIL-p", "STT", "SC"}
     assert {"RSC", "LRL"} <= names  # the study keeps them: they stop ulnar translocation
+    # The RSC wrapped over the scaphoid's waist: it now runs straight where it was.
+    before = next(lig for lig in wrist_construct.ligaments if lig.abbreviation == "RSC")
+    rsc = next(lig for lig in after.ligaments if lig.abbreviation == "RSC")
+    assert {v.bone for v in before.via} == {"scaphoid"} and rsc.via == ()
     record = after.history[-1]
     assert record.details["volume_removed_mm3"] == pytest.approx(
         wrist_construct.bones["scaphoid"].volume, abs=0.01

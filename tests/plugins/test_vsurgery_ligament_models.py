@@ -46,7 +46,7 @@ def test_the_wrist_ligament_set_on_the_shipped_wrist(installed_registry, shipped
     from vsurgery.geometry.collision import closest_points
 
     ligaments = installed_registry.ligament_set("wrist-carpal").ligaments(shipped_wrist)
-    assert len(ligaments) == 21
+    assert len(ligaments) == 22
     by_name = {lig.abbreviation: lig for lig in ligaments}
     assert by_name["RSC"].bones == ("radius", "capitate")
     assert by_name["LRL"].bones == ("radius", "lunate")

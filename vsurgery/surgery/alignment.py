@@ -110,7 +110,9 @@ def realign(
 ) -> Construct:
     """Return the construct with `bone` rotated about `pivot` (default `default_pivot`: the
     centre of their joint's curvature) so that its angle to `relative_to` in `plane` is
-    `angle` degrees; its cartilage and ligament insertions move with it.
+    `angle` degrees; its cartilage and ligament insertions move with it. The record gives
+    each of its ligaments' strain against its slack length afterwards (``ligament_strain``,
+    a fraction: the pre-strain the FE model starts from).
 
     A rotation that makes the bone overlap another by more than `overlap_tolerance` mm (and
     more than it did before) is refused with a `SurgeryError` naming the other bone.
@@ -130,23 +132,27 @@ def realign(
     _refuse_overlap(construct, bone, moved, overlap_tolerance, turn)
     parameters = {"bone": bone, "relative_to": relative_to, "plane": plane, "angle": angle}
     parameters |= {"pivot": None if pivot is None else list(pivot)}
+    ligaments = tuple(lig.moved(bone, transform) for lig in construct.ligaments)
+    # The ligaments keep their slack length: the ones the turn stretches start pre-strained.
+    stretched = {
+        lig.abbreviation: round(moved_lig.length() / lig.slack_length - 1.0, 4)
+        for lig, moved_lig in zip(construct.ligaments, ligaments, strict=True)
+        if lig.attaches_to(bone) and abs(moved_lig.length() - lig.length()) > 1e-6
+    }
     after = construct.after(
         "realign",
         parameters,
         f"rotated the {bone} by {turn:+.1f} deg in the {plane} plane: {before:+.1f} -> "
         f"{angle:+.1f} deg relative to the {relative_to}",
         {"angle_before_deg": round(before, 3), "rotation_deg": round(turn, 3)}
-        | {"pivot_mm": centre.round(3).tolist()},
+        | {"pivot_mm": centre.round(3).tolist(), "ligament_strain": stretched},
         bones=construct.with_bones({bone: moved}),
         poses={**construct.poses, bone: transform @ construct.poses[bone]},
         cartilage=tuple(
             layer.moved(transform) if layer.bone == bone else layer
             for layer in construct.cartilage
         ),
-        ligaments=tuple(
-            lig.moved(bone, transform) if lig.attaches_to(bone) else lig
-            for lig in construct.ligaments
-        ),
+        ligaments=ligaments,
     )
     return after
 

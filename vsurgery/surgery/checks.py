@@ -173,8 +173,9 @@ class CheckSettings:
 
 def check_construct(construct: Construct, settings: CheckSettings | None = None) -> CheckTable:
     """Return every check of `construct`: per implant the plate against bones and joints,
-    its protrusion and each screw; screw-to-screw clearance; the extension sweep; and the
-    cartilage left between fused bones or overlapping across a joint."""
+    its protrusion and each screw; screw-to-screw clearance; the extension sweep; the
+    cartilage left between fused bones or overlapping across a joint; and the ligaments a
+    straight spring would run through bone."""
     settings = settings or CheckSettings()
     rows: list[Check] = []
     for implant in construct.implants:
@@ -183,6 +184,7 @@ def check_construct(construct: Construct, settings: CheckSettings | None = None)
     rows += clearance_checks(construct, settings)
     rows += impingement_checks(construct, settings)
     rows += cartilage_checks(construct, settings)
+    rows += ligament_checks(construct)
     return CheckTable(tuple(rows))
 
 
@@ -573,6 +575,43 @@ def cartilage_checks(construct: Construct, s: CheckSettings) -> list[Check]:
                 WARN,
                 "the layers on both sides are together thicker than the joint space at "
                 f"{', '.join(joints)}; gap-adaptive cartilage reduces it",
+            )
+        )
+    return rows
+
+
+def ligament_checks(construct: Construct) -> list[Check]:
+    """Return, for information, each ligament whose straight spring between its insertion
+    centres runs through bone (the FE model's springs are straight: it needs to know), and
+    whether its line of action over the bones still clears them."""
+    rows = []
+    for lig in construct.ligaments:
+        straight, path = lig.crossings(construct.bones)
+        if not straight and not path:
+            continue
+        through = ", ".join(f"{bone} {mm:.1f} mm" for bone, mm in straight.items())
+        wraps = sorted({v.bone for v in lig.via})
+        note = (
+            f"a straight spring would run through {through}"
+            if straight
+            else "a straight spring clears the bones"
+        )
+        note += (
+            f"; its line of action also cuts {', '.join(path)}"
+            if path
+            else f"; its line of action wraps over the {', '.join(wraps)}"
+            if wraps
+            else ""
+        )
+        rows.append(
+            Check(
+                "ligament line of action",
+                f"{lig.abbreviation} ({lig.bones[0]}-{lig.bones[1]})",
+                float(sum(straight.values())),
+                "mm",
+                "0 in bone",
+                INFO,
+                note,
             )
         )
     return rows

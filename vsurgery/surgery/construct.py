@@ -211,10 +211,7 @@ class Construct:
             bones={n: m.copy().apply_transform(transform) for n, m in self.bones.items()},
             poses={n: transform @ p @ inverse for n, p in self.poses.items()},
             cartilage=tuple(layer.moved(transform) for layer in self.cartilage),
-            ligaments=tuple(
-                lig.moved(lig.bones[0], transform).moved(lig.bones[1], transform)
-                for lig in self.ligaments
-            ),
+            ligaments=tuple(lig.transformed(transform) for lig in self.ligaments),
             implants=tuple(implant.moved(transform) for implant in self.implants),
             checks=None,
         )
@@ -241,7 +238,7 @@ class Construct:
             },
             "fused": [{"name": b.name, "bones": list(b.bones)} for b in self.fused],
             "cartilage": layers_summary(self.cartilage),
-            "ligaments": [lig.to_dict() for lig in self.ligaments],
+            "ligaments": [lig.to_dict(self.bones) for lig in self.ligaments],
             "implants": [implant.to_dict() for implant in self.implants],
             "steps": [record.to_dict() for record in self.history],
             "checks": None if self.checks is None else self.checks.to_dict(),

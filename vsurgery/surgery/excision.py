@@ -1,16 +1,20 @@
 """Excise a bone: whole, or the part beyond a cutting plane or a pole.
 
-A whole excision removes the bone, its cartilage layers and the ligaments attached to it.
+A whole excision removes the bone, its cartilage layers and the ligaments attached to it;
+a ligament that only wrapped over it (the radioscaphocapitate over the scaphoid's waist)
+stays and runs straight where the bone was.
 A partial one keeps the bone on one side of a plane: given directly (a point and the normal
 pointing into the part removed), or as a pole (``distal``, ``proximal``, ``radial``,
 ``ulnar``, ``dorsal``, ``palmar``) and the fraction of the bone's length to take off at that
 end, measured along its principal axis of least inertia (its long axis) from the end that
 points that way (the scaphoid's distal pole excision). The cut goes through the bone and
 its cartilage as manifold3d differences; a ligament goes with the removed part if its
-insertion centre lies in it.
+insertion centre lies in it, and no longer wraps over the part removed.
 """
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 import trimesh
@@ -20,6 +24,7 @@ from vsurgery.geometry.boolean import difference
 from vsurgery.geometry.transforms import frame_from_normal, unit
 from vsurgery.surgery.cartilage import CartilageLayer
 from vsurgery.surgery.construct import Construct, FusedBlock
+from vsurgery.surgery.ligaments import Ligament
 from vsurgery.surgery.steps import POLES
 
 #: A pole exists when the long axis lies within this angle of the pole's direction, deg.
@@ -72,7 +77,9 @@ def _excise_whole(construct: Construct, bone: str, mesh: trimesh.Trimesh, parame
         bones={n: m for n, m in construct.bones.items() if n != bone},
         poses={n: p for n, p in construct.poses.items() if n != bone},
         cartilage=tuple(layer for layer in construct.cartilage if layer.bone != bone),
-        ligaments=tuple(lig for lig in construct.ligaments if not lig.attaches_to(bone)),
+        ligaments=tuple(
+            lig.without_via(bone) for lig in construct.ligaments if not lig.attaches_to(bone)
+        ),
         fused=tuple(
             FusedBlock(b.name, tuple(x for x in b.bones if x != bone)) for b in construct.fused
         ),
@@ -160,8 +167,18 @@ def _excise_part(construct, bone, mesh, point, normal, parameters) -> Construct:
         details,
         bones=construct.with_bones({bone: kept}),
         cartilage=tuple(layers),
-        ligaments=tuple(lig for lig in construct.ligaments if lig.name not in removed),
+        ligaments=tuple(
+            _unwrapped(lig, bone, point, normal)
+            for lig in construct.ligaments
+            if lig.name not in removed
+        ),
     )
+
+
+def _unwrapped(ligament: Ligament, bone: str, point, normal) -> Ligament:
+    """Return `ligament` without its via points on the part of `bone` beyond the plane."""
+    via = tuple(v for v in ligament.via if v.bone != bone or (v.centre - point) @ normal <= 0)
+    return replace(ligament, via=via)
 
 
 def _insertion(ligament, bone):
