@@ -1,4 +1,5 @@
-"""Cartilage layers: closed shells of the joint surfaces, of the study's thicknesses."""
+"""Cartilage layers: closed shells of the joint surfaces, of the study's thicknesses, with
+smooth edges, cut by reamers along their surface."""
 
 from __future__ import annotations
 
@@ -8,6 +9,8 @@ import trimesh
 
 from vsurgery.errors import InputError
 from vsurgery.geometry.boolean import to_manifold
+from vsurgery.geometry.collision import closest_points
+from vsurgery.geometry.patches import SNAP, boundary_neighbours
 from vsurgery.surgery.cartilage import CartilageSpec, cartilage_layers, extrude_shell
 
 
@@ -57,3 +60,65 @@ def test_a_bad_cartilage_spec_is_refused():
         CartilageSpec(mode="thick")
     with pytest.raises(InputError, match=r"unknown key\(s\) \['thickness'\]"):
         CartilageSpec.from_dict({"thickness": 1.0})
+
+
+def _zigzag(vertices: np.ndarray, faces: np.ndarray) -> float:
+    """How far the edge's vertices stray from the midpoints of their neighbours along it,
+    per length of edge: about 0.5 for a sawtooth of whole triangles, 0 for a smooth line."""
+    on, before, after = boundary_neighbours(faces)
+    stray = np.linalg.norm(vertices[on] - 0.5 * (vertices[before] + vertices[after]), axis=1)
+    return float(stray.sum() / np.linalg.norm(vertices[after] - vertices[on], axis=1).sum())
+
+
+def test_a_layer_has_a_smooth_edge_on_its_bone_and_faces_the_other(shipped_wrist):
+    for layer in cartilage_layers(shipped_wrist, CartilageSpec()):
+        bone = shipped_wrist.bone(layer.bone).mesh
+        joint = next(j for j in shipped_wrist.joints if j.name == layer.joint)
+        patch = bone.faces[joint.surface(layer.bone).faces]
+        used, local = np.unique(patch, return_inverse=True)
+        raw = _zigzag(bone.vertices[used], local.reshape(-1, 3))
+        smooth = _zigzag(np.asarray(layer.base.vertices), np.asarray(layer.base.faces))
+        # The joint patch's edge follows the triangles (0.44 to 0.9 on the shipped wrist);
+        # the layer's follows the smoothed outline.
+        assert smooth < 0.25 and smooth < 0.4 * raw, layer.joint
+        # Bonded: the base lies on the bone; the solid is the base and its top.
+        assert closest_points(bone, layer.base.vertices).distance.max() < 1e-9
+        np.testing.assert_allclose(np.linalg.norm(layer.directions, axis=1), 1.0)
+        assert layer.mesh.is_watertight and layer.mesh.volume > 0
+        n = len(layer.base.vertices)
+        np.testing.assert_allclose(layer.mesh.vertices[n:], layer.top, atol=1e-12)
+        # It grows from its bone toward the other one.
+        toward = shipped_wrist.bone(layer.facing).landmarks.centroid - layer.base.centroid
+        assert np.mean(layer.directions @ toward) > 0, layer.joint
+
+
+def test_a_reamer_cuts_a_layer_along_its_surface(shipped_wrist):
+    [layer] = [
+        l
+        for l in cartilage_layers(shipped_wrist, CartilageSpec())
+        if l.joint == "radius-lunate" and l.bone == "lunate"
+    ]
+    # A ball reamer of 2 mm radius centred on the layer's middle: it reams a hole.
+    base = np.asarray(layer.base.vertices)
+    centre = base[np.argmin(np.linalg.norm(base - layer.base.centroid, axis=1))]
+
+    def inside(points: np.ndarray) -> np.ndarray:
+        return 2.0 - np.linalg.norm(points - centre, axis=1)
+
+    cut = layer.cut_away(inside)
+    assert cut.mesh.is_watertight and cut.volume < layer.volume
+    # No prism enters the reamer: neither base nor top lies inside it...
+    assert inside(np.asarray(cut.base.vertices)).max() <= 1e-9
+    assert inside(cut.top).max() <= 1e-9
+    # ...and the hole's edge follows the reamer's surface (where the base or the top meets
+    # it): most of it within a tenth of the lunate's 0.6 mm edges, all within the snap
+    # (the line moves through a vertex a quarter of an edge from it), where the old
+    # face-by-face trim left whole triangles off it.
+    on, _, _ = boundary_neighbours(np.asarray(cut.base.faces))
+    hole = on[np.linalg.norm(np.asarray(cut.base.vertices)[on] - centre, axis=1) < 3.0]
+    depth = np.maximum(inside(np.asarray(cut.base.vertices)[hole]), inside(cut.top[hole]))
+    assert len(hole) >= 10 and np.median(depth) > -0.06
+    assert np.all(depth > -SNAP * layer.base.edges_unique_length.max())
+    # A tool that misses leaves the layer as it was; one that takes it all, nothing.
+    assert layer.cut_away(lambda p: np.full(len(p), -1.0)) is layer
+    assert layer.cut_away(lambda p: np.full(len(p), 1.0)) is None

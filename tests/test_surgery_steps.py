@@ -64,6 +64,13 @@ def test_a_distal_pole_excision_keeps_the_rest_of_the_bone(wrist_construct):
     plane = after.history[-1].details["cutting_plane"]
     heights = (kept.vertices - plane["point"]) @ np.array(plane["normal"])
     assert heights.max() <= 1e-3  # the record rounds the plane to 1e-3 mm and 1e-4
+    # Its cartilage is cut along the plane, base and top: none of it is left beyond.
+    layers = after.cartilage_of("scaphoid")
+    assert layers and len(layers) <= len(wrist_construct.cartilage_of("scaphoid"))
+    for layer in layers:
+        for points in (layer.base.vertices, layer.top):
+            assert ((points - plane["point"]) @ np.array(plane["normal"])).max() <= 1e-3
+        assert layer.mesh.is_watertight
 
 
 def test_excision_errors_name_the_cause(wrist_construct):

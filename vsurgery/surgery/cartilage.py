@@ -4,7 +4,15 @@ On each joint of an anatomy, each bone's joint-surface patch (`vsurgery.anatomy.
 extruded along the bone's outward vertex normals into a closed solid of the layer's
 thickness: the bottom is the bone's own surface (the layer is bonded to it), the top faces
 the other bone's layer, and walls close the rim. The FE model meshes these layers (a
-prism per patch triangle: `CartilageLayer.base` and `thickness` give them directly).
+prism per base triangle: `CartilageLayer.base`, `directions` and `thickness` give them
+directly).
+
+The joint patch is made of whole triangles of the bone, so its edge is a sawtooth that
+follows them (teeth of half an edge, poor wedges at the rim). The layer's edge is instead
+the level line of the patch's indicator smoothed over `EDGE_SMOOTHING_MM` of the bone's
+surface, cut through the bone's triangles (`vsurgery.geometry.patches`): a smooth outline,
+its vertices on the bone's edges, so the base still lies on the bone. A reamer or a cutting
+plane cuts a layer the same way, along the line where the tool meets it.
 
 Thickness (`CartilageSpec`):
 - ``fixed``: the reference study's mean values, 0.8 mm at the radiocarpal (and ulnocarpal)
@@ -18,13 +26,21 @@ is reported (`CartilageLayer.overlap_fraction`), not hidden.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
 
 import numpy as np
 import trimesh
+from scipy.spatial import cKDTree
 
 from vsurgery.errors import InputError
+from vsurgery.geometry.patches import (
+    Cut,
+    cut_below,
+    diffused,
+    relaxed_boundary,
+    smoothed_indicator,
+)
 
 FIXED = "fixed"
 GAP_ADAPTIVE = "gap-adaptive"
@@ -32,6 +48,10 @@ GAP_ADAPTIVE = "gap-adaptive"
 FOREARM_JOINTS = ("radiocarpal", "ulnocarpal")
 #: Joint kinds that carry articular cartilage (intermetacarpal contacts do not).
 CARTILAGE_JOINTS = ("radiocarpal", "ulnocarpal", "midcarpal", "intercarpal", "carpometacarpal")
+#: A layer's edge is the joint patch's outline smoothed over this length of the bone's
+#: surface, mm: about two of the shipped wrist's edge lengths (0.5 to 0.7 mm), enough to
+#: take out the triangles' teeth without changing the patch's shape.
+EDGE_SMOOTHING_MM = 1.0
 
 
 @dataclass(frozen=True)
@@ -93,6 +113,9 @@ class CartilageLayer:
     overlap_fraction : the share of the base's area where this layer and the other side's
         (at the thickness the spec gives it) together exceed the local gap: there the two
         layers interpenetrate.
+    normals : (n, 3) float - the unit directions `base` was extruded along (the bone's
+        outward normals): the top is ``base.vertices + normals * thickness``. None for a
+        layer built without them (`directions` then takes the base's own vertex normals).
     """
 
     joint: str
@@ -103,6 +126,20 @@ class CartilageLayer:
     base: trimesh.Trimesh
     thickness: np.ndarray
     overlap_fraction: float
+    normals: np.ndarray | None = None
+
+    @property
+    def directions(self) -> np.ndarray:
+        """The unit extrusion directions at the base's vertices, (n, 3)."""
+        if self.normals is None:
+            return np.asarray(self.base.vertex_normals)
+        return self.normals
+
+    @property
+    def top(self) -> np.ndarray:
+        """The top surface's vertices, (n, 3) mm: each base vertex moved along its
+        direction by the thickness (a prism per base triangle between them)."""
+        return np.asarray(self.base.vertices) + self.directions * self.thickness[:, None]
 
     @property
     def volume(self) -> float:
@@ -123,28 +160,44 @@ class CartilageLayer:
 
     def moved(self, transform: np.ndarray) -> CartilageLayer:
         """Return the layer moved rigidly with its bone by `transform` (4, 4)."""
-        return CartilageLayer(
-            joint=self.joint,
-            kind=self.kind,
-            bone=self.bone,
-            facing=self.facing,
-            mesh=self.mesh.copy().apply_transform(transform),
-            base=self.base.copy().apply_transform(transform),
-            thickness=self.thickness,
-            overlap_fraction=self.overlap_fraction,
-        )
-
-    def trimmed(self, mesh: trimesh.Trimesh, keep: np.ndarray) -> CartilageLayer:
-        """Return the layer cut to the solid `mesh`, its bonded patch to the faces of
-        `base` where `keep` (m,) bool (the patch is cut face by face, the solid exactly)."""
-        faces = np.asarray(self.base.faces)[keep]
-        used, local = np.unique(faces, return_inverse=True)
+        rotation = np.asarray(transform)[:3, :3]
         return replace(
             self,
-            mesh=mesh,
-            base=trimesh.Trimesh(self.base.vertices[used], local.reshape(-1, 3), process=False),
-            thickness=self.thickness[used],
+            mesh=self.mesh.copy().apply_transform(transform),
+            base=self.base.copy().apply_transform(transform),
+            normals=None if self.normals is None else self.normals @ rotation.T,
         )
+
+    def cut_away(self, removed: Callable[[np.ndarray], np.ndarray]) -> CartilageLayer | None:
+        """Return the layer without the part a tool takes (None if it takes it all).
+
+        `removed(points)` (n, 3) mm returns a field (n,), positive inside what is removed
+        (a reamer's signed distance, the height beyond a cutting plane). The base is cut
+        along the line where the tool meets the layer, keeping the part where both the base
+        and the top above it lie outside the tool, so that no prism enters the tool's space.
+        Where a vertex moved onto the cutting line (`vsurgery.geometry.patches.SNAP`) or
+        a cut through a curved tool would still lie inside it, the line is drawn again
+        that much further out. The solid is the cut base extruded again.
+        """
+        base, top = np.asarray(self.base.vertices), self.top
+        field = np.maximum(removed(base), removed(top))
+        if np.all(field <= 0.0):
+            return self
+        faces = np.asarray(self.base.faces)
+        margin = np.zeros(len(base))
+        for _ in range(4):
+            cut = _cleaned(cut_below(base, faces, field + margin))
+            if cut is None:
+                return None
+            directions, thickness = cut.carry(self.directions), cut.carry(self.thickness)
+            directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+            tops = cut.vertices + directions * thickness[:, None]
+            depth = np.maximum(removed(cut.vertices), removed(tops))
+            inside = depth > 0.0
+            if not inside.any():
+                break
+            np.maximum.at(margin, cut.parents[inside].ravel(), np.repeat(depth[inside], 2) * 1.5)
+        return _extruded(self, cut, directions, thickness)
 
     def summary(self) -> dict:
         """Return the layer's figures for reports: joint, bones, volume, area, thickness."""
@@ -164,52 +217,108 @@ def cartilage_layers(anatomy, spec: CartilageSpec) -> tuple[CartilageLayer, ...]
     """Return the cartilage layers of every joint of `anatomy` whose kind `spec` covers,
     one per bone of each joint."""
     layers = []
+    normals: dict[str, np.ndarray] = {}
     for joint in anatomy.joints:
         if joint.kind not in spec.kinds:
             continue
         for surface in joint.surfaces:
+            mesh = anatomy.bone(surface.bone).mesh
+            if surface.bone not in normals:
+                # The bone's normals smoothed as the edge is: a faceted bone's own vertex
+                # normals scatter by several degrees from one vertex to the next, which
+                # would skew the prisms and tooth the top's rim.
+                normals[surface.bone] = diffused(
+                    mesh, np.asarray(mesh.vertex_normals), EDGE_SMOOTHING_MM
+                )
             other = joint.other(surface.bone)
-            layer = _layer(anatomy.bone(surface.bone).mesh, surface, joint, other, spec)
+            layer = _layer(mesh, normals[surface.bone], surface, joint, other, spec)
             if layer is not None:
                 layers.append(layer)
     return tuple(layers)
 
 
-def _layer(bone_mesh, surface, joint, other: str, spec: CartilageSpec) -> CartilageLayer | None:
-    faces = _clean_patch(bone_mesh, np.asarray(surface.faces))
-    if len(faces) == 0:
+def _layer(
+    bone_mesh, bone_normals, surface, joint, other: str, spec: CartilageSpec
+) -> CartilageLayer | None:
+    faces = np.asarray(surface.faces)
+    indicator = smoothed_indicator(bone_mesh, faces, EDGE_SMOOTHING_MM)
+    # Only the faces near the patch can hold its smoothed outline.
+    region = np.asarray(bone_mesh.faces)[indicator[bone_mesh.faces].max(axis=1) > 0.05]
+    cut = _cleaned(cut_below(bone_mesh.vertices, region, 0.5 - indicator))
+    if cut is None:
         return None
-    keep = np.isin(np.asarray(surface.faces), faces)
-    face_gap = np.asarray(surface.gap)[keep]
-    used, local = np.unique(bone_mesh.faces[faces], return_inverse=True)
-    local = local.reshape(-1, 3)
-    vertices = np.asarray(bone_mesh.vertices)[used]
-    normals = np.asarray(bone_mesh.vertex_normals)[used]
-    gap = _vertex_mean(local, face_gap, len(used))
+    used, local = np.unique(region, return_inverse=True)
+    near = trimesh.Trimesh(bone_mesh.vertices[used], local.reshape(-1, 3), process=False)
+    cut = replace(cut, vertices=relaxed_boundary(cut.vertices, cut.faces, near))
+    normals = cut.carry(bone_normals)
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    gap = cut.carry(_vertex_gap(bone_mesh, faces, np.asarray(surface.gap), cut.parents))
     thickness = spec.thickness(joint.kind, gap)
     # The other side's layer, at the thickness the spec gives it, shares the same gap.
     overlap = (thickness + spec.thickness(joint.kind, gap)) > gap
-    base = trimesh.Trimesh(vertices=vertices, faces=local, process=False)
-    face_overlap = overlap[local].mean(axis=1)
-    overlap_fraction = float(np.sum(face_overlap * base.area_faces) / base.area)
+    base = trimesh.Trimesh(vertices=cut.vertices, faces=cut.faces, process=False)
+    face_overlap = overlap[cut.faces].mean(axis=1)
     return CartilageLayer(
         joint=joint.name,
         kind=joint.kind,
         bone=surface.bone,
         facing=other,
-        mesh=extrude_shell(vertices, local, normals, thickness),
+        mesh=extrude_shell(cut.vertices, cut.faces, normals, thickness),
         base=base,
         thickness=thickness,
-        overlap_fraction=overlap_fraction,
+        overlap_fraction=float(np.sum(face_overlap * base.area_faces) / base.area),
+        normals=normals,
     )
 
 
-def _vertex_mean(faces: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
-    total = np.zeros(n)
-    count = np.zeros(n)
-    np.add.at(total, faces.ravel(), np.repeat(values, 3))
-    np.add.at(count, faces.ravel(), 1.0)
-    return total / np.maximum(count, 1.0)
+def _extruded(layer: CartilageLayer, cut: Cut, normals, thickness) -> CartilageLayer:
+    """Return `layer` on the base `cut` (of its base), extruded along `normals`."""
+    normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
+    return replace(
+        layer,
+        mesh=extrude_shell(cut.vertices, cut.faces, normals, thickness),
+        base=trimesh.Trimesh(vertices=cut.vertices, faces=cut.faces, process=False),
+        thickness=thickness,
+        normals=normals,
+    )
+
+
+def _vertex_gap(
+    mesh: trimesh.Trimesh, faces: np.ndarray, gap: np.ndarray, at: np.ndarray
+) -> np.ndarray:
+    """Return the joint gap (mm) at the vertices `at` (indices) of `mesh`, in an (n,)
+    array whose other entries are not filled in: the mean over a vertex's patch faces, and
+    off the patch that of the nearest patch vertex (the smoothed outline reaches a little
+    beyond the patch)."""
+    corners = np.asarray(mesh.faces)[faces].ravel()
+    n = len(mesh.vertices)
+    count = np.bincount(corners, minlength=n)
+    value = np.bincount(corners, np.repeat(gap, 3), minlength=n) / np.maximum(count, 1)
+    vertices = np.asarray(mesh.vertices)
+    off = np.unique(at)
+    off = off[count[off] == 0]
+    on = np.unique(corners)
+    _, nearest = cKDTree(vertices[on]).query(vertices[off])
+    value[off] = value[on][nearest]
+    return value
+
+
+def _cleaned(cut: Cut) -> Cut | None:
+    """Return `cut` without what cannot be extruded into a manifold solid (`_clean_patch`),
+    or None if nothing is left."""
+    if not len(cut.faces):
+        return None
+    patch = trimesh.Trimesh(vertices=cut.vertices, faces=cut.faces, process=False)
+    keep = _clean_patch(patch, np.arange(len(cut.faces)))
+    if not len(keep):
+        return None
+    used, local = np.unique(cut.faces[keep], return_inverse=True)
+    return Cut(
+        vertices=cut.vertices[used],
+        faces=local.reshape(-1, 3),
+        parents=cut.parents[used],
+        weights=cut.weights[used],
+    )
 
 
 def _clean_patch(mesh: trimesh.Trimesh, faces: np.ndarray, min_faces: int = 8) -> np.ndarray:

@@ -22,7 +22,6 @@ import trimesh
 from vsurgery.errors import InputError, SurgeryError
 from vsurgery.geometry.boolean import difference
 from vsurgery.geometry.transforms import frame_from_normal, unit
-from vsurgery.surgery.cartilage import CartilageLayer
 from vsurgery.surgery.construct import Construct, FusedBlock
 from vsurgery.surgery.ligaments import Ligament
 from vsurgery.surgery.steps import POLES
@@ -141,11 +140,11 @@ def _excise_part(construct, bone, mesh, point, normal, parameters) -> Construct:
         if layer.bone != bone:
             layers.append(layer)
             continue
-        cut = difference(layer.mesh, [cutter], name=f"cartilage {layer.joint}")
-        if cut.is_empty or cut.volume < 1e-3:
+        cut = layer.cut_away(lambda points: (points - point) @ normal)
+        if cut is None or cut.volume < 1e-3:
             dropped.append(f"{layer.joint} ({layer.bone})")
             continue
-        layers.append(_cut_layer(layer, cut, point, normal))
+        layers.append(cut)
     removed = [
         lig.name
         for lig in construct.ligaments
@@ -183,11 +182,3 @@ def _unwrapped(ligament: Ligament, bone: str, point, normal) -> Ligament:
 
 def _insertion(ligament, bone):
     return next(i for i in ligament.insertions if i.bone == bone)
-
-
-def _cut_layer(layer: CartilageLayer, mesh: trimesh.Trimesh, point, normal) -> CartilageLayer:
-    """Return `layer` cut by the plane: its solid to `mesh`, its patch to the faces wholly
-    on the kept side."""
-    base = layer.base
-    kept = ((np.asarray(base.vertices) - point) @ normal <= 0)[base.faces].all(axis=1)
-    return layer.trimmed(mesh, kept)

@@ -18,7 +18,7 @@ import numpy as np
 import trimesh
 
 from vsurgery.errors import InputError
-from vsurgery.geometry.boolean import difference, staged_difference
+from vsurgery.geometry.boolean import staged_difference
 from vsurgery.geometry.collision import Collider, intersects, signed_distance
 from vsurgery.plugins.types import ImplantFamily
 from vsurgery.surgery.construct import Construct
@@ -129,7 +129,8 @@ def bone_work(
 
 def reamed_cartilage(construct: Construct, implant: Implant) -> tuple:
     """Return the cartilage layers with the reamers' cuts: a reamer takes the cartilage
-    of the bones it reams along with the bone (a layer cut away entirely goes)."""
+    of the bones it reams along with the bone, along the line where it meets the layer
+    (`CartilageLayer.cut_away`; a layer cut away entirely goes)."""
     layers = []
     for layer in construct.cartilage:
         tools = [
@@ -140,11 +141,11 @@ def reamed_cartilage(construct: Construct, implant: Implant) -> tuple:
         if not tools or not intersects(Collider.of(layer.mesh), Collider.of(tools[0])):
             layers.append(layer)
             continue
-        cut = difference(layer.mesh, tools, name=f"cartilage {layer.joint} on the {layer.bone}")
-        if not cut.is_empty and cut.volume > 1e-3:
-            centres = np.asarray(layer.base.triangles_center)
-            kept = np.all([signed_distance(t, centres) < 0 for t in tools], axis=0)
-            layers.append(layer.trimmed(cut, kept))
+        cut = layer.cut_away(
+            lambda points, tools=tools: np.max([signed_distance(t, points) for t in tools], axis=0)
+        )
+        if cut is not None and cut.volume > 1e-3:
+            layers.append(cut)
     return tuple(layers)
 
 
