@@ -60,3 +60,51 @@ def test_only_the_parts_seen_are_labelled():
     # right wrist is dorsal, so the front ball is labelled about 9 mm from the hidden one.
     (_, x_front, _), (_, x_hidden, _) = radial
     assert abs(abs(x_front - x_hidden) - 9.0) < 1.5
+
+
+def test_see_through_and_outlined_parts_hide_nothing(tmp_path):
+    # A ball behind a see-through veil and an outlined box, seen from dorsal (+z).
+    ball = trimesh.creation.icosphere(subdivisions=3, radius=3.0)
+    # Faces of 0.5 mm or less: a part is seen where its face centres fall.
+    veil = trimesh.creation.box(extents=[12, 12, 1]).apply_translation([0, 0, 5])
+    veil = trimesh.Trimesh(*trimesh.remesh.subdivide_to_size(veil.vertices, veil.faces, 0.5))
+    ghost = trimesh.creation.box(extents=[10, 10, 10]).apply_translation([0, 0, 10])
+    ghost = trimesh.Trimesh(*trimesh.remesh.subdivide_to_size(ghost.vertices, ghost.faces, 0.5))
+    parts = [
+        Part(ball, (0.9, 0.2, 0.2), "ball"),
+        Part(veil, (0.2, 0.2, 0.9), "veil", alpha=0.3),
+        Part(ghost, (0.2, 0.7, 0.2), "ghost", outline=True),
+    ]
+    assert [label for label, _, _ in visible_labels(parts, RIGHT, "dorsal")] == [
+        "ball",
+        "veil",
+        "ghost",
+    ]
+    path = render_views(
+        parts,
+        RIGHT,
+        tmp_path / "veiled.png",
+        views=("dorsal",),
+        legend=[("ball", (0.9, 0.2, 0.2))],
+    )
+    image = imread(path)[..., :3]
+    # The ball shows through the veil (red over blue), the ghost is a line, not a face:
+    # far fewer green pixels than the 10 mm square it stands for.
+    reddish = (image[..., 0] > image[..., 2] + 0.15) & (image[..., 0] > image[..., 1] + 0.15)
+    greenish = (image[..., 1] > image[..., 0] + 0.2) & (image[..., 1] > image[..., 2] + 0.2)
+    assert reddish.sum() > 500
+    assert 0 < greenish.sum() < 0.2 * reddish.sum() * (10 * 10) / (np.pi * 3**2)
+
+
+def test_an_outline_is_the_shadow_of_the_solid():
+    from vsurgery.report.render import outline
+
+    box = trimesh.creation.box(extents=[4, 6, 8])
+    right, up, _ = view_axes(RIGHT, "dorsal")
+    [loop] = outline(box, right, up)
+    # Seen from dorsal (+z) the box's shadow is its 4 x 6 mm face, closed.
+    closed = np.vstack([loop, loop[:1]])
+    x, y = closed[:, 0], closed[:, 1]
+    area = 0.5 * abs(np.sum(x[:-1] * y[1:] - x[1:] * y[:-1]))
+    assert area == pytest.approx(24.0, rel=1e-9)
+    np.testing.assert_allclose(loop[0], loop[-1])

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from vsurgery.cli import main
@@ -149,3 +150,35 @@ def test_vsurgery_plan_reports_a_user_error_in_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "unknown surgical step 'excize'" in err[0]
     assert not (tmp_path / "o").exists()
+
+
+def test_the_construct_picture_shows_the_fusion_the_implant_and_the_excision(
+    fca_constructs, tmp_path
+):
+    from matplotlib.image import imread
+
+    from vsurgery.report.render import BONE_COLOURS, PART_COLOURS
+    from vsurgery.surgery.export import FUSED_COLOURS, draw_construct
+
+    def share(image: np.ndarray, colour, tolerance: float = 0.12) -> float:
+        """The share of the picture within `tolerance` of `colour` in hue, any shade."""
+        rgb = image[..., :3] / np.maximum(image[..., :3].max(axis=-1, keepdims=True), 1e-6)
+        target = np.asarray(colour) / max(colour)
+        return float(np.mean(np.abs(rgb - target).max(axis=-1) < tolerance))
+
+    construct = fca_constructs["dorsal"]
+    with_cartilage = imread(draw_construct(construct, tmp_path / "c.png"))
+    without = imread(draw_construct(construct, tmp_path / "n.png", cartilage=False))
+    # The fused block stands out in its warm colours, the plate and screws in theirs.
+    # (The picture of before, in the anatomy's colours and grey implants: 0 of each.)
+    assert share(with_cartilage, FUSED_COLOURS[0]) > 0.002  # the lunate, orange
+    assert share(with_cartilage, FUSED_COLOURS[1]) > 0.005  # the capitate
+    assert share(with_cartilage, PART_COLOURS["plate"]) > 0.003
+    assert share(with_cartilage, PART_COLOURS["screw"]) > 0.001
+    # The lunate is no longer drawn in the anatomy's light blue, which the cartilage's
+    # blue was taken for (0.7 % of the picture before).
+    assert share(with_cartilage, BONE_COLOURS["lunate"], 0.05) < 0.001
+    # The cartilage is subdued: with it or without, the picture differs on a few percent
+    # of its pixels.
+    changed = np.abs(with_cartilage[..., :3] - without[..., :3]).max(axis=-1) > 0.1
+    assert 0.002 < changed.mean() < 0.08

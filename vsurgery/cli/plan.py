@@ -4,7 +4,8 @@
 
 prints each step as it was done and the check table, and writes into DIR one STL per part
 (bones after surgery, cartilage layers, plate, screws), construct.json (every step,
-parameter and check) and construct.png (dorsal, radial and palmar views). A hard check
+parameter and check) and construct.png (dorsal, radial and palmar views, and the screws in
+their bones made see-through). A hard check
 failure prints the table and exits 2 without writing (``--write-failed`` writes anyway).
 """
 
@@ -29,6 +30,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder")
     parser.add_argument(
         "--no-picture", action="store_true", help="do not draw construct.png (faster)"
+    )
+    parser.add_argument(
+        "--picture-without-cartilage",
+        action="store_true",
+        help="leave the cartilage layers out of construct.png (drawn pale by default)",
     )
     parser.add_argument(
         "--write-failed",
@@ -59,7 +65,11 @@ def run(args: argparse.Namespace) -> int:
     if failure is None or args.write_failed:
         with OutputFolder(args.out) as out:
             written = write_construct(
-                construct, out, plan.to_dict() | {"file": str(args.plan)}, not args.no_picture
+                construct,
+                out,
+                plan.to_dict() | {"file": str(args.plan)},
+                not args.no_picture,
+                picture_cartilage=not args.picture_without_cartilage,
             )
         print(f"wrote {len(written)} files to {args.out}")
     if failure is not None:

@@ -8,7 +8,10 @@ light from the viewer, through matplotlib's Agg back end (no display needed)::
     parts = [Part(bone.mesh, BONE_COLOURS[bone.name], bone.name) for bone in anatomy]
     render_views(parts, anatomy.frame, "wrist.png", title="shipped wrist")
 
-A part's `face_colours` (m, 3) colours face by face (a joint surface, a stress map).
+A part's `face_colours` (m, 3) colours face by face (a joint surface, a stress map); its
+`alpha` below 1 draws it see-through (subdued cartilage), `outline` as its dashed
+silhouette over the rest (what an excision took, where it was). A `legend` of (text,
+colour) pairs goes under the views.
 """
 
 from __future__ import annotations
@@ -54,11 +57,14 @@ BONE_COLOURS: dict[str, Colour] = {
     "mc4": (0.84, 0.82, 0.74),
     "mc5": (0.88, 0.86, 0.78),
 }
-#: Colours of construct parts, for the surgery's pictures.
+#: Colours of construct parts, for the surgery's pictures: the implants cool and dark
+#: against the bones' warm and pale hues, the cartilage a pale grey-blue no bone shares.
 PART_COLOURS: dict[str, Colour] = {
-    "cartilage": (0.40, 0.65, 0.95),
-    "plate": (0.55, 0.58, 0.62),
-    "screw": (0.35, 0.38, 0.42),
+    "cartilage": (0.70, 0.80, 0.90),
+    "plate": (0.20, 0.32, 0.55),
+    "screw": (0.10, 0.55, 0.60),
+    "excised": (0.55, 0.55, 0.58),
+    "bone": (0.88, 0.86, 0.78),
 }
 
 
@@ -66,12 +72,21 @@ PART_COLOURS: dict[str, Colour] = {
 class Part:
     """One surface to draw: `mesh` (closed, outward, mm), `colour` (r, g, b in 0..1), an
     optional `label` written at its centre, optional `face_colours` (m, 3) overriding
-    `colour` face by face."""
+    `colour` face by face, its opacity `alpha` (1: opaque; a see-through part hides
+    nothing behind it), and `outline`: drawn as its dashed silhouette only, over the
+    other parts (it hides nothing either)."""
 
     mesh: trimesh.Trimesh
     colour: Colour = (0.85, 0.82, 0.74)
     label: str = ""
     face_colours: np.ndarray | None = None
+    alpha: float = 1.0
+    outline: bool = False
+
+    @property
+    def opaque(self) -> bool:
+        """Whether it hides what lies behind it."""
+        return self.alpha >= 1.0 and not self.outline
 
 
 def view_axes(frame: AnatomicalFrame, view: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -94,8 +109,9 @@ def visible_labels(
 
     Each part is labelled at the point of its seen region nearest that region's centre
     (inside it, even where the region is not convex). Which part is seen where is read on
-    a 1 mm grid of the picture from the nearest front-facing face: a label drawn over a
-    bone hidden behind another would name the wrong one.
+    a 1 mm grid of the picture from the nearest front-facing face of an opaque part: a
+    label drawn over a bone hidden behind another would name the wrong one. A see-through
+    part is seen wherever it is drawn.
     """
     right, up, toward = view_axes(frame, view)
     centres, depths, owners = [], [], []
@@ -110,8 +126,15 @@ def visible_labels(
         return []
     cell = np.floor(xy - xy.min(axis=0)).astype(np.int64)
     key = cell[:, 0] * (cell[:, 1].max() + 1) + cell[:, 1]
-    order = np.lexsort((-depth, key))  # by cell, nearest the viewer first
-    seen = order[np.r_[True, key[order][1:] != key[order][:-1]]]
+    opaque = np.array([part.opaque for part in parts])[owner]
+    # The nearest opaque face in each cell is seen; a see-through part, in every cell it
+    # covers (one face a cell).
+    order = np.flatnonzero(opaque)[np.lexsort((-depth[opaque], key[opaque]))]
+    seen = order[np.r_[True, key[order][1:] != key[order][:-1]]] if len(order) else order
+    through = np.flatnonzero(~opaque)
+    cells = owner[through] * (key.max() + 1) + key[through]
+    through = through[np.unique(cells, return_index=True)[1]]
+    seen = np.concatenate([seen, through])
     labels = []
     for index, part in enumerate(parts):
         mine = seen[owner[seen] == index]
@@ -124,11 +147,13 @@ def visible_labels(
 
 
 def _draw_view(axes, parts: Sequence[Part], frame: AnatomicalFrame, view: str) -> None:
-    from matplotlib.collections import PolyCollection
+    from matplotlib.collections import LineCollection, PolyCollection
 
     right, up, toward = view_axes(frame, view)
     polygons, colours, depths = [], [], []
     for part in parts:
+        if part.outline:
+            continue
         mesh = part.mesh
         normals = np.asarray(mesh.face_normals)
         front = normals @ toward > 0  # closed surfaces: back faces are hidden anyway
@@ -143,26 +168,77 @@ def _draw_view(axes, parts: Sequence[Part], frame: AnatomicalFrame, view: str) -
         # Light from the viewer and a little from above: a dull matte bone.
         light = trimesh.unitize(toward + 0.35 * up)
         shade = 0.35 + 0.65 * np.clip(normals[front] @ light, 0.0, 1.0)
-        colours.append(np.clip(base * shade[:, None], 0.0, 1.0))
+        rgb = np.clip(base * shade[:, None], 0.0, 1.0)
+        colours.append(np.column_stack([rgb, np.full(len(rgb), part.alpha)]))
     polygon = np.concatenate(polygons)
     colour = np.concatenate(colours)
     order = np.argsort(np.concatenate(depths))  # far first
+    # The edges close the hairline gaps between opaque faces; a see-through face has none
+    # (its edges would draw its mesh).
+    edges = colour.copy()
+    edges[edges[:, 3] < 1.0, 3] = 0.0
     axes.add_collection(
         PolyCollection(
-            polygon[order], facecolors=colour[order], edgecolors=colour[order], linewidths=0.2
+            polygon[order], facecolors=colour[order], edgecolors=edges[order], linewidths=0.2
         )
     )
-    for label, x, y in visible_labels(parts, frame, view):
-        axes.text(x, y, label, fontsize=6, ha="center", va="center")
+    for part in parts:
+        if part.outline:
+            loops = outline(part.mesh, right, up)
+            axes.add_collection(
+                LineCollection(loops, colors=[part.colour], linewidths=1.0, linestyles="--")
+            )
+    for label, x, y in _spread(visible_labels(parts, frame, view)):
+        axes.text(
+            x,
+            y,
+            label,
+            fontsize=6,
+            ha="center",
+            va="center",
+            bbox={"boxstyle": "round,pad=0.15", "facecolor": "white", "alpha": 0.7, "lw": 0},
+        )
     corners = polygon.reshape(-1, 2)
     lo, hi = corners.min(axis=0), corners.max(axis=0)
     margin = 0.04 * (hi - lo).max()
     axes.set_xlim(lo[0] - margin, hi[0] + margin)
     axes.set_ylim(lo[1] - margin, hi[1] + margin)
     axes.set_aspect("equal")
-    axes.set_title(f"{view} view", fontsize=9)
     axes.set_xticks([])
     axes.set_yticks([])
+
+
+def outline(mesh: trimesh.Trimesh, right: np.ndarray, up: np.ndarray) -> list[np.ndarray]:
+    """Return the outline of a closed `mesh` seen with screen axes `right` and `up`: the
+    loops (k, 2) mm of its shadow on the screen (manifold3d's projection), holes included."""
+    from vsurgery.geometry.boolean import to_manifold
+
+    turn = np.eye(4)
+    turn[:3, :3] = np.stack([right, up, np.cross(right, up)])
+    shadow = to_manifold(mesh.copy().apply_transform(turn), "outline").project()
+    return [np.vstack([loop, loop[:1]]) for loop in map(np.asarray, shadow.to_polygons())]
+
+
+#: A label's box on the picture, mm per character and in height (6 pt text at the views'
+#: scale of about 3.5 pt a millimetre).
+LABEL_CHAR_MM, LABEL_HEIGHT_MM = 1.0, 2.4
+
+
+def _spread(labels: list[tuple[str, float, float]]) -> list[tuple[str, float, float]]:
+    """Return `labels` moved up or down, by whole label heights, off the ones placed
+    before them that they would overlap."""
+    placed: list[tuple[str, float, float]] = []
+    for text, x, y in labels:
+        for shift in (0.0, -1.0, 1.0, -2.0, 2.0):
+            ty = y + shift * LABEL_HEIGHT_MM
+            if all(
+                abs(x - px) > 0.5 * LABEL_CHAR_MM * (len(text) + len(pt))
+                or abs(ty - py) > LABEL_HEIGHT_MM
+                for pt, px, py in placed
+            ):
+                break
+        placed.append((text, x, ty))
+    return placed
 
 
 def render_views(
@@ -172,27 +248,44 @@ def render_views(
     views: Sequence[str] = ("dorsal", "radial", "palmar"),
     title: str = "",
     dpi: int = 150,
+    legend: Sequence[tuple[str, Colour]] = (),
+    extra: Sequence[tuple[str, str, Sequence[Part]]] = (),
 ) -> Path:
     """Write a PNG of `parts` seen from each of `views` side by side to `path`; return it.
 
-    A 10 mm scale bar sits in the first view's corner. Nothing opens a window.
+    `extra` panels follow, each (title, view, its own parts): the same construct drawn
+    another way (bones see-through to show the screws in them). A 10 mm scale bar sits in
+    the corner of the first view and of each extra panel; `legend` (text, colour) pairs go
+    in a row under the views.
+    Nothing opens a window.
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    figure = Figure(figsize=(3.4 * len(views), 5.2), dpi=dpi)
+    panels = [(f"{view} view", view, parts) for view in views] + list(extra)
+    figure = Figure(figsize=(3.4 * len(panels), 5.2), dpi=dpi)
     FigureCanvasAgg(figure)
-    for index, view in enumerate(views):
-        axes = figure.add_subplot(1, len(views), index + 1)
-        _draw_view(axes, parts, frame, view)
-        if index == 0:
+    for index, (heading, view, shown) in enumerate(panels):
+        axes = figure.add_subplot(1, len(panels), index + 1)
+        _draw_view(axes, shown, frame, view)
+        axes.set_title(heading, fontsize=9)
+        if index == 0 or index >= len(views):  # an extra panel has a scale of its own
             x0, _ = axes.get_xlim()
             y0, _ = axes.get_ylim()
             axes.plot([x0 + 2, x0 + 12], [y0 + 2, y0 + 2], color="black", linewidth=2)
             axes.text(x0 + 7, y0 + 3, "10 mm", fontsize=6, ha="center", va="bottom")
     if title:
         figure.suptitle(title, fontsize=10)
-    figure.tight_layout()
+    if legend:
+        from matplotlib.patches import Patch
+
+        handles = [
+            Patch(facecolor=colour, edgecolor="none", label=text) for text, colour in legend
+        ]
+        figure.legend(
+            handles=handles, loc="lower center", ncol=len(handles), fontsize=7, frameon=False
+        )
+    figure.tight_layout(rect=(0.0, 0.06 if legend else 0.0, 1.0, 1.0))
     # Through a temporary file and a rename: a failed drawing leaves no half-written PNG.
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png")

@@ -7,11 +7,13 @@ Into an `vsurgery.io.OutputFolder` (nothing is published unless everything was w
     implants/<n>-<family>/plate.stl           each implant's plate
     implants/<n>-<family>/screw-<name>.stl    and its screws
     construct.json                            plan, steps, parameters, parts, checks, versions
-    construct.png                             dorsal, radial and palmar views of the wrist
+    construct.png                             dorsal, radial and palmar views of the wrist,
+                                              and the screws in their bones
 """
 
 from __future__ import annotations
 
+import itertools
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -44,9 +46,11 @@ def write_construct(
     out: OutputFolder,
     plan: dict[str, Any] | None = None,
     picture: bool = True,
+    picture_cartilage: bool = True,
 ) -> list[Path]:
     """Write `construct`'s parts, construct.json (with the `plan` that made it) and, with
-    `picture`, construct.png into `out`; return the paths written (relative)."""
+    `picture`, construct.png into `out` (with the cartilage drawn if `picture_cartilage`);
+    return the paths written (relative)."""
     written: dict[str, trimesh.Trimesh] = {}
     for name, mesh in construct.bones.items():
         written[f"bones/{name}.stl"] = mesh
@@ -71,7 +75,8 @@ def write_construct(
     write_json(out.path("construct.json"), data)
     paths.append(Path("construct.json"))
     if picture:
-        draw_construct(construct, out.path("construct.png"), title=(plan or {}).get("name", ""))
+        title = (plan or {}).get("name", "")
+        draw_construct(construct, out.path("construct.png"), title, picture_cartilage)
         paths.append(Path("construct.png"))
     return paths
 
@@ -85,22 +90,110 @@ def _plugin_versions() -> dict[str, str]:
     return dict(sorted(found.items()))
 
 
-def draw_construct(construct: Construct, path: Path, title: str = "") -> Path:
-    """Draw the construct from the dorsal, radial and palmar views into `path` (PNG): the
-    bones (cut to the carpus and a margin), the cartilage, the plates and the screws."""
-    from vsurgery.report.render import BONE_COLOURS, PART_COLOURS, Part, render_views
+def draw_construct(
+    construct: Construct, path: Path, title: str = "", cartilage: bool = True
+) -> Path:
+    """Draw the construct from the dorsal, radial and palmar views into `path` (PNG).
+
+    What the surgeon looks for stands out: the fused bones in warm colours of one family,
+    each labelled, against pale bone; the plate dark blue and the screws teal; an excised
+    bone (or the part of it taken) as a dashed outline where it was; the cartilage left in
+    place pale and see-through, or not drawn (`cartilage` False). The bones are cut to the
+    carpus and a margin. A fourth panel shows the screws in their bones, made see-through,
+    seen across the plate; a legend names the colours.
+    """
+    from vsurgery.report.render import PART_COLOURS, Part, render_views
 
     box = _carpus_box(construct)
+    fused = {bone: block for block in construct.fused for bone in block.bones}
+    colours = _bone_colours(construct)
     parts = []
     for name, mesh in construct.bones.items():
         shown = _cropped(mesh, box)
         if shown is not None:
-            parts.append(Part(shown, BONE_COLOURS.get(name, (0.85, 0.82, 0.74))))
-    parts += [Part(layer.mesh, PART_COLOURS["cartilage"]) for layer in construct.cartilage]
+            parts.append(Part(shown, colours[name], name if name in fused else ""))
+    excised = _excised(construct)
+    parts += [
+        Part(mesh, PART_COLOURS["excised"], f"{name} (excised)", outline=True)
+        for name, mesh in excised.items()
+    ]
+    if cartilage:
+        parts += [
+            Part(layer.mesh, PART_COLOURS["cartilage"], alpha=0.55)
+            for layer in construct.cartilage
+        ]
     for implant in construct.implants:
         parts.append(Part(implant.plate, PART_COLOURS["plate"]))
         parts += [Part(s.solid(), PART_COLOURS["screw"]) for s in implant.screws]
-    return render_views(parts, construct.frame, path, title=title)
+    legend = [
+        (f"fused: {', '.join(block.bones)}", colours[block.bones[0]]) for block in construct.fused
+    ]
+    extra = [_through_bone(construct, implant, colours) for implant in construct.implants[:1]]
+    legend += [(f"plate ({i.family})", PART_COLOURS["plate"]) for i in construct.implants[:1]]
+    legend += [("screws", PART_COLOURS["screw"])] if construct.implants else []
+    legend += [(f"excised: {', '.join(excised)}", PART_COLOURS["excised"])] if excised else []
+    legend += (
+        [("cartilage", PART_COLOURS["cartilage"])] if cartilage and construct.cartilage else []
+    )
+    return render_views(parts, construct.frame, path, title=title, legend=legend, extra=extra)
+
+
+def _through_bone(construct: Construct, implant, colours) -> tuple[str, str, list]:
+    """Return a panel (title, view, parts) of the implant in its bones made see-through,
+    seen across the plate as on a radiograph: from radial (lateral) for a dorsal plate,
+    from dorsal (posteroanterior) for a radial one, where each screw's run and tip show."""
+    from vsurgery.report.render import PART_COLOURS, Part
+
+    frame = construct.frame
+    view = min(("radial", "dorsal"), key=lambda n: abs(frame.axis(n) @ implant.placement.normal))
+    held = sorted({bone for screw in implant.screws for bone in screw.holds})
+    parts = [Part(construct.bones[b], colours[b], b, alpha=0.3) for b in held]
+    parts.append(Part(implant.plate, PART_COLOURS["plate"]))
+    parts += [Part(s.solid(), PART_COLOURS["screw"]) for s in implant.screws]
+    return (f"{view} view, screws in the bones", view, parts)
+
+
+#: The colours of fused bones, in the order of their block: warm, saturated and distinct
+#: from each other and from the pale bone around them.
+FUSED_COLOURS = (
+    (0.96, 0.60, 0.20),
+    (0.85, 0.35, 0.25),
+    (0.95, 0.78, 0.30),
+    (0.72, 0.42, 0.28),
+    (0.90, 0.48, 0.45),
+)
+#: The other bones: two pale ivories, alternating, so neighbours can be told apart.
+PALE = ((0.90, 0.88, 0.80), (0.80, 0.78, 0.70))
+
+
+def _bone_colours(construct: Construct) -> dict[str, tuple[float, float, float]]:
+    """Return each bone's colour in the construct picture."""
+    colours = {name: PALE[i % 2] for i, name in enumerate(construct.anatomy.names)}
+    for block in construct.fused:
+        for bone, colour in zip(block.bones, itertools.cycle(FUSED_COLOURS), strict=False):
+            colours[bone] = colour
+    return colours
+
+
+def _excised(construct: Construct) -> dict[str, trimesh.Trimesh]:
+    """Return what each excision took, where it was: a whole bone's pre-operative surface,
+    or the part beyond a partial excision's cutting plane."""
+    from vsurgery.surgery.excision import half_space
+
+    taken = {}
+    for record in construct.history:
+        if record.step != "excise":
+            continue
+        bone = record.parameters["bone"]
+        plane = record.details.get("cutting_plane")
+        if plane is None:
+            taken[bone] = construct.anatomy.bone(bone).mesh
+            continue
+        cutter = half_space(np.asarray(plane["point"]), np.asarray(plane["normal"]))
+        part = intersection(construct.original(bone), cutter, name=f"{bone} (excised part)")
+        if not part.is_empty:
+            taken[bone] = part
+    return taken
 
 
 def _carpus_box(construct: Construct) -> trimesh.Trimesh:
