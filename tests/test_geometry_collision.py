@@ -72,3 +72,14 @@ def test_closest_points_match_an_exhaustive_search():
     np.testing.assert_allclose(near.distance[within], exact_distance[within], atol=1e-9)
     np.testing.assert_allclose(near.points[within], exact[within], atol=1e-9)
     assert np.all(np.isinf(near.distance[~within]))
+
+
+def test_closest_points_follow_a_mesh_changed_in_place():
+    from vsurgery.geometry.collision import closest_points
+
+    # The faces' search trees are kept on the mesh; changing it drops them.
+    box = trimesh.creation.box(extents=[2.0, 2.0, 2.0])
+    point = np.array([[3.0, 0.0, 0.0]])
+    assert closest_points(box, point).distance[0] == pytest.approx(2.0)
+    box.vertices = box.vertices * 2.0
+    assert closest_points(box, point).distance[0] == pytest.approx(1.0)

@@ -128,6 +128,26 @@ def _bounding_spheres(surface: trimesh.Trimesh) -> tuple[np.ndarray, np.ndarray]
     return centres, radii
 
 
+def _face_index(surface: trimesh.Trimesh) -> tuple[np.ndarray, list]:
+    """Return the faces' bounding radii (m,) and the face groups with a tree of their
+    centres each, kept in the mesh's own cache (dropped if the mesh is changed).
+
+    A face holds a point within d of p only if its centre is within d + its radius of p;
+    the few large faces go in a tree of their own so they do not widen every query.
+    """
+    cached = surface._cache["vsurgery_face_index"]
+    if cached is None:
+        centres, radii = _bounding_spheres(surface)
+        small = radii <= np.percentile(radii, 90)
+        groups = [
+            (group, cKDTree(centres[group]))
+            for group in (np.flatnonzero(small), np.flatnonzero(~small))
+            if len(group)
+        ]
+        cached = surface._cache["vsurgery_face_index"] = (radii, groups)
+    return cached
+
+
 def _faces_near(
     tree: cKDTree,
     radii: np.ndarray,
@@ -173,10 +193,7 @@ def closest_points(
     nearest = np.full((n, 3), np.nan)
     distance = np.full(n, np.inf)
     triangle = np.full(n, -1, dtype=np.int64)
-    centres, radii = _bounding_spheres(surface)
-    # A face holds a point within d of p only if its centre is within d + its radius of p;
-    # the few large faces go in a tree of their own so they do not widen every query.
-    small = radii <= np.percentile(radii, 90)
+    radii, groups = _face_index(surface)
     bound, vertex = surface.kdtree.query(points, distance_upper_bound=max_distance + radii.max())
     near = np.flatnonzero(np.isfinite(bound))
     if not len(near):
@@ -191,11 +208,10 @@ def closest_points(
     np.minimum.at(tight, r, ring_gap)
     bound[near] = np.minimum(np.minimum(bound[near], tight), max_distance)
     rows, faces = [], []
-    for group in (np.flatnonzero(small), np.flatnonzero(~small)):
-        if len(group):
-            r, f = _faces_near(cKDTree(centres[group]), radii[group], points[near], bound[near])
-            rows.append(r)
-            faces.append(group[f])
+    for group, tree in groups:
+        r, f = _faces_near(tree, radii[group], points[near], bound[near])
+        rows.append(r)
+        faces.append(group[f])
     rows, faces = np.concatenate(rows), np.concatenate(faces)
     if not len(rows):  # every nearest vertex was beyond reach of a face within the limit
         return ClosestPoints(nearest, distance, triangle)
@@ -234,26 +250,36 @@ def signed_distance(surface: trimesh.Trimesh, points: np.ndarray) -> np.ndarray:
         # trimesh orders a face's edges (0-1, 1-2, 2-0): the edge opposite corner k is k+1.
         which = (np.argmax(on_corner[edge], axis=1) + 1) % 3
         ids = np.asarray(surface.faces_unique_edges)[faces[edge], which]
+        normal[edge] = _pseudo_normals(surface)[0][ids]
+    corner = zeros >= 2
+    if corner.any():
+        vertex = np.asarray(surface.faces)[faces[corner], np.argmax(~on_corner[corner], axis=1)]
+        normal[corner] = _pseudo_normals(surface)[1][vertex]
+    inside = np.einsum("ij,ij->i", points - near.points, normal) < 0.0
+    return np.where(inside, near.distance, -near.distance)
+
+
+def _pseudo_normals(surface: trimesh.Trimesh) -> tuple[np.ndarray, np.ndarray]:
+    """Return the edges' pseudo-normals (the sum of their two faces' normals) and the
+    vertices' (angle-weighted sum of their faces'), kept in the mesh's own cache."""
+    cached = surface._cache["vsurgery_pseudo_normals"]
+    if cached is None:
+        face_normals = np.asarray(surface.face_normals)
         edge_normals = np.zeros((len(surface.edges_unique), 3))
         np.add.at(
             edge_normals,
             np.asarray(surface.faces_unique_edges).ravel(),
-            np.repeat(np.asarray(surface.face_normals), 3, axis=0),
+            np.repeat(face_normals, 3, axis=0),
         )
-        normal[edge] = edge_normals[ids]
-    corner = zeros >= 2
-    if corner.any():
-        vertex = np.asarray(surface.faces)[faces[corner], np.argmax(~on_corner[corner], axis=1)]
         angles = np.asarray(surface.face_angles)
         vertex_normals = np.zeros((len(surface.vertices), 3))
         np.add.at(
             vertex_normals,
             np.asarray(surface.faces).ravel(),
-            (angles[:, :, None] * np.asarray(surface.face_normals)[:, None, :]).reshape(-1, 3),
+            (angles[:, :, None] * face_normals[:, None, :]).reshape(-1, 3),
         )
-        normal[corner] = vertex_normals[vertex]
-    inside = np.einsum("ij,ij->i", points - near.points, normal) < 0.0
-    return np.where(inside, near.distance, -near.distance)
+        cached = surface._cache["vsurgery_pseudo_normals"] = (edge_normals, vertex_normals)
+    return cached
 
 
 def depth_inside(points: np.ndarray, container: trimesh.Trimesh) -> np.ndarray:

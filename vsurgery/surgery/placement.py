@@ -141,12 +141,23 @@ def reamed_cartilage(construct: Construct, implant: Implant) -> tuple:
         if not tools or not intersects(Collider.of(layer.mesh), Collider.of(tools[0])):
             layers.append(layer)
             continue
-        cut = layer.cut_away(
-            lambda points, tools=tools: np.max([signed_distance(t, points) for t in tools], axis=0)
-        )
+        cut = layer.cut_away(lambda points, tools=tools: _depth_in(tools, points))
         if cut is not None and cut.volume > 1e-3:
             layers.append(cut)
     return tuple(layers)
+
+
+def _depth_in(tools: list[trimesh.Trimesh], points: np.ndarray, band: float = 2.0) -> np.ndarray:
+    """Return the signed distance of `points` (n, 3) mm to the nearest of `tools`, positive
+    inside one; a point more than `band` mm outside every tool's box gets -`band` (its
+    distance is not needed, only that it is outside)."""
+    depth = np.full(len(points), -band)
+    for tool in tools:
+        lo, hi = tool.bounds[0] - band, tool.bounds[1] + band
+        near = np.flatnonzero(np.all((points >= lo) & (points <= hi), axis=1))
+        if len(near):
+            depth[near] = np.maximum(depth[near], signed_distance(tool, points[near]))
+    return depth
 
 
 def _overlaps(a: trimesh.Trimesh, b: trimesh.Trimesh) -> bool:
