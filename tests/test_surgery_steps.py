@@ -42,6 +42,10 @@ def test_excising_removes_the_bone_its_cartilage_and_its_ligaments(wrist_constru
     gone = {lig.abbreviation for lig in wrist_construct.ligaments} - names
     assert gone == {"RSL", "DIC", "SLIL-d", "SLIL-p", "STT", "SC"}
     assert {"RSC", "LRL"} <= names  # the study keeps them: they stop ulnar translocation
+    # The RSC wrapped over the scaphoid's waist: it now runs straight where it was.
+    before = next(lig for lig in wrist_construct.ligaments if lig.abbreviation == "RSC")
+    rsc = next(lig for lig in after.ligaments if lig.abbreviation == "RSC")
+    assert {v.bone for v in before.via} == {"scaphoid"} and rsc.via == ()
     record = after.history[-1]
     assert record.details["volume_removed_mm3"] == pytest.approx(
         wrist_construct.bones["scaphoid"].volume, abs=0.01
@@ -60,6 +64,13 @@ def test_a_distal_pole_excision_keeps_the_rest_of_the_bone(wrist_construct):
     plane = after.history[-1].details["cutting_plane"]
     heights = (kept.vertices - plane["point"]) @ np.array(plane["normal"])
     assert heights.max() <= 1e-3  # the record rounds the plane to 1e-3 mm and 1e-4
+    # Its cartilage is cut along the plane, base and top: none of it is left beyond.
+    layers = after.cartilage_of("scaphoid")
+    assert layers and len(layers) <= len(wrist_construct.cartilage_of("scaphoid"))
+    for layer in layers:
+        for points in (layer.base.vertices, layer.top):
+            assert ((points - plane["point"]) @ np.array(plane["normal"])).max() <= 1e-3
+        assert layer.mesh.is_watertight
 
 
 def test_excision_errors_name_the_cause(wrist_construct):

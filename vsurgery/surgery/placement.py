@@ -18,7 +18,7 @@ import numpy as np
 import trimesh
 
 from vsurgery.errors import InputError
-from vsurgery.geometry.boolean import difference, staged_difference
+from vsurgery.geometry.boolean import staged_difference
 from vsurgery.geometry.collision import Collider, intersects, signed_distance
 from vsurgery.plugins.types import ImplantFamily
 from vsurgery.surgery.construct import Construct
@@ -129,7 +129,8 @@ def bone_work(
 
 def reamed_cartilage(construct: Construct, implant: Implant) -> tuple:
     """Return the cartilage layers with the reamers' cuts: a reamer takes the cartilage
-    of the bones it reams along with the bone (a layer cut away entirely goes)."""
+    of the bones it reams along with the bone, along the line where it meets the layer
+    (`CartilageLayer.cut_away`; a layer cut away entirely goes)."""
     layers = []
     for layer in construct.cartilage:
         tools = [
@@ -140,12 +141,23 @@ def reamed_cartilage(construct: Construct, implant: Implant) -> tuple:
         if not tools or not intersects(Collider.of(layer.mesh), Collider.of(tools[0])):
             layers.append(layer)
             continue
-        cut = difference(layer.mesh, tools, name=f"cartilage {layer.joint} on the {layer.bone}")
-        if not cut.is_empty and cut.volume > 1e-3:
-            centres = np.asarray(layer.base.triangles_center)
-            kept = np.all([signed_distance(t, centres) < 0 for t in tools], axis=0)
-            layers.append(layer.trimmed(cut, kept))
+        cut = layer.cut_away(lambda points, tools=tools: _depth_in(tools, points))
+        if cut is not None and cut.volume > 1e-3:
+            layers.append(cut)
     return tuple(layers)
+
+
+def _depth_in(tools: list[trimesh.Trimesh], points: np.ndarray, band: float = 2.0) -> np.ndarray:
+    """Return the signed distance of `points` (n, 3) mm to the nearest of `tools`, positive
+    inside one; a point more than `band` mm outside every tool's box gets -`band` (its
+    distance is not needed, only that it is outside)."""
+    depth = np.full(len(points), -band)
+    for tool in tools:
+        lo, hi = tool.bounds[0] - band, tool.bounds[1] + band
+        near = np.flatnonzero(np.all((points >= lo) & (points <= hi), axis=1))
+        if len(near):
+            depth[near] = np.maximum(depth[near], signed_distance(tool, points[near]))
+    return depth
 
 
 def _overlaps(a: trimesh.Trimesh, b: trimesh.Trimesh) -> bool:
