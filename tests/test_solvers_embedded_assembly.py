@@ -119,3 +119,15 @@ def test_an_inverted_element_is_an_error_naming_it():
     conn[3, [1, 2]] = conn[3, [2, 1]]
     with pytest.raises(ModelError, match="element 4 of box is inverted"):
         assembler("C3D4", nodes, conn, Law(SMALL_STRAIN, STEEL)).linear_data()
+
+
+def test_assembled_matrices_hold_their_blocks_in_c_order():
+    # SciPy's and pyamg's BSR kernels take the block data flat: data not in C order is
+    # copied whole at every product and smoothing sweep (it made a CG iteration at 1.5 M DOF
+    # cost 10 s instead of 3 s).
+    nodes, conn = box((2.0, 1.0, 1.0), (2, 1, 1), "C3D10")
+    a = assembler("C3D10", nodes, conn, Law(SMALL_STRAIN, STEEL))
+    data = a.linear_data()
+    assert data.flags.c_contiguous
+    half = a.empty_data() + np.arange(9.0).reshape(3, 3)
+    assert a.mirror(half).flags.c_contiguous

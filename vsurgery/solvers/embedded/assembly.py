@@ -255,7 +255,9 @@ class SolidAssembler:
         """Return full block data from data that holds each element pair (a, b), a <= b,
         at the slot of (node a, node b) only: full[s] = half[s] + half[s']^T with s' the
         transposed slot, diagonal blocks once."""
-        full = half[self._transpose].transpose(0, 2, 1)
+        # C order, as the sparse kernels want it: a transposed view here made SciPy and
+        # pyamg copy the whole matrix (ravel) at every product and smoothing sweep.
+        full = np.ascontiguousarray(half[self._transpose].transpose(0, 2, 1))
         full += half
         full[self._diagonal] -= half[self._diagonal]
         return full
