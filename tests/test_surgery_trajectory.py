@@ -88,3 +88,20 @@ def test_aiming_prefers_the_direction_with_the_longest_purchase():
     # Leaning toward +x leaves the blocks through their side; toward -x stays longest.
     np.testing.assert_allclose(aim.axis, directions[1])
     assert aim.length == auto_length(aim.purchase.far_cortex, 1.0, SPEC.lengths)
+
+
+def test_aiming_keeps_the_shaft_out_of_a_joint_that_keeps_moving():
+    blocks = two_blocks()
+    head = np.array([0.0, 0.0, 1.5])
+    straight = np.array([0.0, 0.0, -1.0])
+    leaning = np.array([-0.2, 0.0, -1.0]) / np.linalg.norm([-0.2, 0.0, -1.0])
+    directions = np.array([straight, leaning])
+    # A 0.5 mm cartilage layer on a side bone: the straight shaft (radius 1.2 mm) passes
+    # 1.0 mm from its face and so enters it; leaning 11 deg away, the shaft clears it.
+    layer = trimesh.creation.box(extents=[0.5, 4.0, 4.0]).apply_translation([1.25, 0, -18])
+    held = ("lunate", "triquetrum")
+    assert np.allclose(aim_screw(blocks, head, directions, held, SPEC).axis, straight)
+    aim = aim_screw(blocks, head, directions, held, SPEC, keep_clear=[layer])
+    np.testing.assert_allclose(aim.axis, leaning)
+    with pytest.raises(SurgeryError, match="into a joint that keeps moving"):
+        aim_screw(blocks, head, directions[:1], held, SPEC, keep_clear=[layer])

@@ -234,7 +234,7 @@ def plate_checks(construct: Construct, implant: Implant, s: CheckSettings) -> li
                     "the plate stands off the bone it is screwed to",
                 )
             )
-    for layer in _moving_cartilage(construct):
+    for layer in construct.moving_cartilage():
         if _near({"layer": layer.mesh}, implant.plate.bounds, 0.0) and intersects(
             plate, Collider.of(layer.mesh)
         ):
@@ -435,16 +435,6 @@ def _head_seat(plate: trimesh.Trimesh, screw) -> float:
     return max(float(near.distance.max()) - radius * float(sine), 0.0)
 
 
-def _moving_cartilage(construct: Construct):
-    """Yield the cartilage layers of joints that keep moving: the facing bone is there and
-    not fused with the layer's own (cartilage facing an excised bone articulates no more)."""
-    for layer in construct.cartilage:
-        if layer.facing in construct.bones and layer.facing not in construct.fused_with(
-            layer.bone
-        ):
-            yield layer
-
-
 def _bounds(meshes: Iterable[trimesh.Trimesh]) -> np.ndarray:
     bounds = np.array([m.bounds for m in meshes])
     return np.array([bounds[:, 0].min(axis=0), bounds[:, 1].max(axis=0)])
@@ -457,7 +447,7 @@ def _forbidden_contacts(construct, screw, collider, solid) -> list[str]:
     for bone, mesh in _near(construct.bones, solid.bounds, 0.0).items():
         if bone not in block and intersects(collider, Collider.of(mesh)):
             touched.append(bone)
-    for layer in _moving_cartilage(construct):
+    for layer in construct.moving_cartilage():
         if _near({"": layer.mesh}, solid.bounds, 0.0) and intersects(
             collider, Collider.of(layer.mesh)
         ):

@@ -172,6 +172,16 @@ class Construct:
         """Return the cartilage layers bonded to `bone`."""
         return tuple(layer for layer in self.cartilage if layer.bone == bone)
 
+    def moving_cartilage(self) -> tuple[CartilageLayer, ...]:
+        """Return the cartilage layers of joints that keep moving: the facing bone is there
+        and not fused with the layer's own (cartilage facing an excised bone articulates no
+        more). No implant may enter them."""
+        return tuple(
+            layer
+            for layer in self.cartilage
+            if layer.facing in self.bones and layer.facing not in self.fused_with(layer.bone)
+        )
+
     # -- change ------------------------------------------------------------------------
     def after(
         self,

@@ -15,6 +15,7 @@ import numpy as np
 import trimesh
 
 from vsurgery.errors import SurgeryError
+from vsurgery.geometry.collision import Collider, intersects
 from vsurgery.geometry.transforms import cone_directions
 from vsurgery.surgery.implant import Placement, Screw, ScrewChoice, screw_axis, screw_choice
 
@@ -303,11 +304,14 @@ def aim_screw(
     avoid: Sequence[tuple[np.ndarray, np.ndarray, float]] = (),
     screw: str = "screw",
     block: tuple[str, ...] = (),
+    keep_clear: Sequence[trimesh.Trimesh] = (),
 ) -> Aim:
     """Return the best of `directions` (k, 3) for a screw from `head` (mm) that must hold
     `holds`: the longest purchase in bone at its stock length, the straighter one (the
     first directions) on a tie, keeping `spec.clearance` from the shafts in `avoid` (each
-    (start, end, diameter), mm), its shaft within the fused `block` (`shaft_purchases`).
+    (start, end, diameter), mm), its shaft within the fused `block` (`shaft_purchases`)
+    and out of the solids `keep_clear` (the cartilage of joints that keep moving, which a
+    shaft breaking out of the side of its bone would enter).
 
     Raises `SurgeryError` naming the screw and the commonest reason when none will do.
     """
@@ -328,6 +332,8 @@ def aim_screw(
                 reason = f"less than {spec.min_purchase:.0f} mm in {thinnest}"
             elif any(_too_close(shaft, spec, other) for other in avoid):
                 reason = "too close to another screw"
+            elif _enters(shaft, spec.diameter, keep_clear):
+                reason = "into a joint that keeps moving"
             else:
                 # A side breaking out of the cortex costs 2 mm of purchase; straighter
                 # screws win ties (a millimetre is worth 20 directions).
@@ -343,6 +349,22 @@ def aim_screw(
             f"({len(directions)} tried; commonest reason: {common})"
         )
     return best[1]
+
+
+def _enters(
+    shaft: tuple[np.ndarray, np.ndarray], diameter: float, solids: Sequence[trimesh.Trimesh]
+) -> bool:
+    """Whether a shaft of `diameter` mm from shaft[0] to shaft[1] (mm) touches any of
+    `solids` (only those whose box it reaches are queried)."""
+    ends = np.vstack(shaft)
+    lo, hi = ends.min(axis=0) - diameter, ends.max(axis=0) + diameter
+    near = [s for s in solids if np.all(s.bounds[0] <= hi) and np.all(s.bounds[1] >= lo)]
+    if not near:
+        return False
+    cylinder = Collider(
+        trimesh.creation.cylinder(radius=0.5 * diameter, segment=ends, sections=16)
+    )
+    return any(intersects(cylinder, Collider.of(s)) for s in near)
 
 
 def _too_close(
@@ -374,6 +396,7 @@ def fit_screws(
     spec: ScrewSpec,
     head_diameter: float,
     block: tuple[str, ...] = (),
+    keep_clear: Sequence[trimesh.Trimesh] = (),
 ) -> tuple[tuple[Screw, ...], Placement]:
     """Return a screw in each hole, and the placement with every screw's final choice.
 
@@ -381,7 +404,7 @@ def fit_screws(
     hole's cone for the most purchase (`aim_screw`: 37 directions, clear of the screws
     placed before them). A screw without a chosen length gets the longest stock length
     that ends `spec.margin` short of the far cortex. `block` names the bones fused with
-    the held ones, which a shaft may graze.
+    the held ones, which a shaft may graze; an aimed shaft keeps out of `keep_clear`.
     """
     frame = placement.frame
     screws: list[Screw] = []
@@ -398,7 +421,9 @@ def fit_screws(
                 length = size_screw(bones, hole.head, axis, hole.holds, spec, where, block).length
         else:
             directions = cone_directions(hole.axis, hole.cone_deg, 3, 12, reference=frame[:, 0])
-            aim = aim_screw(bones, hole.head, directions, hole.holds, spec, avoid, where, block)
+            aim = aim_screw(
+                bones, hole.head, directions, hole.holds, spec, avoid, where, block, keep_clear
+            )
             axis = aim.axis
             length = choice.length if choice.length is not None else aim.length
         screw = Screw(

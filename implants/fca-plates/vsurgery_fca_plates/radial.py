@@ -250,11 +250,7 @@ def _obstacles(construct):
     it and the cartilage of joints that keep moving."""
     block = {b for bone in PLATED for b in construct.fused_with(bone)}
     bones = [m for b, m in construct.bones.items() if b not in block and b in AVOID]
-    layers = [
-        layer.mesh
-        for layer in construct.cartilage
-        if layer.facing in construct.bones and layer.facing not in construct.fused_with(layer.bone)
-    ]
+    layers = [layer.mesh for layer in construct.moving_cartilage()]
     return [*bones, *layers]
 
 
@@ -335,7 +331,10 @@ def build(
     holes = _holes(origin, frame, pad_spacing, offset, thickness)
     spec = screw_spec(thickness, screw_margin)
     block = tuple(dict.fromkeys(b for bone in PLATED for b in construct.fused_with(bone)))
-    screws, final = fit_screws(construct.bones, holes, placement, spec, HEAD_DIAMETER, block)
+    joints = [layer.mesh for layer in construct.moving_cartilage()]
+    screws, final = fit_screws(
+        construct.bones, holes, placement, spec, HEAD_DIAMETER, block, joints
+    )
     plate = drilled(
         placed(plate_solid(pad_spacing, offset, 0.0, thickness), origin, frame), screws, NAME
     )

@@ -420,7 +420,10 @@ def build(
     ]
     spec = screw_spec(thickness, screw_margin)
     block = tuple(dict.fromkeys(b for bone in FOUR_CORNERS for b in construct.fused_with(bone)))
-    screws, final = fit_screws(construct.bones, holes, placement, spec, HEAD_DIAMETER, block)
+    joints = [layer.mesh for layer in construct.moving_cartilage()]
+    screws, final = fit_screws(
+        construct.bones, holes, placement, spec, HEAD_DIAMETER, block, joints
+    )
     outline = circle(0.5 * diameter - 1.0)
     for uv in holes_uv:
         outline = outline + circle(0.5 * diameter - _pitch_radius(diameter, window), tuple(uv))
