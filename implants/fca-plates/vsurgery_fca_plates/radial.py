@@ -9,7 +9,7 @@ bone: two from the lunate pad through the lunate into the triquetrum, three from
 capitate pad through the capitate into the hamate.
 
 Dimensions (defaults; each is a parameter):
-- pads 10 mm apart (centre to centre) along the plate, the lunate pad 6 mm long with two
+- pads 8.5 mm apart (centre to centre) along the plate, the lunate pad 6 mm long with two
   holes side by side, the capitate pad 10.5 mm long with three holes in a triangle, both
   11 mm wide: the radial faces of the lunate and of the capitate proximal to the trapezoid
   are each about 10 to 12 mm across on a model-sized wrist;
