@@ -34,20 +34,29 @@ def to_manifold(mesh: trimesh.Trimesh, name: str = "surface") -> manifold3d.Mani
     return solid
 
 
+#: What manifold3d raises for a mesh it refuses: 4.x raises `ManifoldError`, 3.x returned
+#: a solid whose `status()` says why (and has no such exception).
+_REFUSED = getattr(manifold3d, "ManifoldError", ())
+
+
 def _solid(mesh: trimesh.Trimesh, name: str) -> manifold3d.Manifold:
     # Copies: manifold3d refuses read-only arrays, and an anatomy's bones are read-only.
-    solid = manifold3d.Manifold(
-        manifold3d.Mesh64(
-            vert_properties=np.array(mesh.vertices, dtype=np.float64, order="C"),
-            tri_verts=np.array(mesh.faces, dtype=np.uint32, order="C"),
-        )
+    surface = manifold3d.Mesh64(
+        vert_properties=np.array(mesh.vertices, dtype=np.float64, order="C"),
+        tri_verts=np.array(mesh.faces, dtype=np.uint32, order="C"),
     )
+    try:
+        solid = manifold3d.Manifold(surface)
+    except _REFUSED as exc:
+        raise GeometryError(_refused(name, str(exc))) from None
     status = solid.status()
     if status != manifold3d.Error.NoError:
-        raise GeometryError(
-            f"{name} is not a closed 2-manifold surface ({status.name}); repair it first"
-        )
+        raise GeometryError(_refused(name, status.name))
     return solid
+
+
+def _refused(name: str, why: str) -> str:
+    return f"{name} is not a closed 2-manifold surface ({why}); repair it first"
 
 
 def from_manifold(solid: manifold3d.Manifold) -> trimesh.Trimesh:
