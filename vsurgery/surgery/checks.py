@@ -26,7 +26,6 @@ import trimesh
 from vsurgery.errors import InputError, SurgeryError
 from vsurgery.geometry.collision import (
     Collider,
-    closest_points,
     intersects,
     penetration_depth,
     proximity,
@@ -140,7 +139,8 @@ class CheckFailed(SurgeryError):
 class CheckSettings:
     """Limits of the checks (mm, degrees).
 
-    interference : deepest plate-bone or screw-plate overlap accepted (mesh resolution).
+    interference : deepest plate-bone overlap accepted (mesh resolution), and how far a
+        screw's head may lie from its hole's seat.
     standoff : the plate may stand this far off a bone it rests on before a warning.
     screw_clearance : screws closer than this draw a warning (touching ones fail).
     min_purchase : a screw with less of its shaft in bone draws a warning.
@@ -315,7 +315,6 @@ def screw_checks(construct: Construct, implant: Implant, s: CheckSettings) -> li
     purchase, distance from tip to far cortex, and contact with anything it must not
     touch."""
     rows: list[Check] = []
-    plate = Collider.of(implant.plate)
     originals = {
         b: construct.original(b)
         for b in _near(construct.bones, _bounds(s.solid() for s in implant.screws), 1.0)
@@ -338,7 +337,9 @@ def screw_checks(construct: Construct, implant: Implant, s: CheckSettings) -> li
                 "outside the hole's cone: the locking head cannot engage",
             )
         )
-        fit = max(_head_seat(implant.plate, screw), penetration_depth(collider, plate))
+        # The placement seats each head in its hole (the plate is drilled by the screws as
+        # placed), so the fit is the placement's, not the tessellation's of a boolean.
+        fit = screw.seat_offset
         rows.append(
             Check(
                 "screw-plate fit",
@@ -414,25 +415,6 @@ def screw_checks(construct: Construct, implant: Implant, s: CheckSettings) -> li
             )
         )
     return rows
-
-
-def _head_seat(plate: trimesh.Trimesh, screw) -> float:
-    """Return how far (mm) the rim of a screw's head top lies from the plate beyond what
-    its tilt explains: 0 when the head is seated in its hole (a variable-angle head at an
-    angle a to the plate's surface stands up to r sin(a) proud on one side, r its radius)."""
-    ring = np.linspace(0.0, 2.0 * np.pi, 12, endpoint=False)
-    side = np.cross(screw.axis, np.eye(3)[np.argmin(np.abs(screw.axis))])
-    side /= np.linalg.norm(side)
-    other = np.cross(screw.axis, side)
-    radius = 0.5 * screw.head_diameter
-    rim = screw.head + radius * (np.outer(np.cos(ring), side) + np.outer(np.sin(ring), other))
-    # The plate's outer surface around the hole: the faces nearest the rim, facing out.
-    near = closest_points(plate, rim)
-    normals = np.asarray(plate.face_normals)[near.triangle]
-    outer = normals[normals @ -screw.axis > 0.0]
-    surface = outer.mean(axis=0) if len(outer) else -screw.axis
-    sine = np.linalg.norm(np.cross(surface / np.linalg.norm(surface), -screw.axis))
-    return max(float(near.distance.max()) - radius * float(sine), 0.0)
 
 
 def _bounds(meshes: Iterable[trimesh.Trimesh]) -> np.ndarray:

@@ -157,8 +157,9 @@ def _vector(table: Mapping[str, Any], key: str, default: np.ndarray | None) -> n
 class Screw:
     """A locking screw as placed: geometry in mm, `holds` the bones it must hold in the
     order it crosses them, `hole_axis` and `cone_deg` the hole's nominal axis and the
-    angulation it allows, `reference` a direction of the plate (its e1) that fixes the
-    solid's facets about the axis."""
+    angulation it allows, `seat` (3,) mm the centre of the hole's seat on the plate's outer
+    surface, where the head's top belongs (None: the screw's own `head`), `reference` a
+    direction of the plate (its e1) that fixes the solid's facets about the axis."""
 
     name: str
     head: np.ndarray
@@ -170,10 +171,13 @@ class Screw:
     holds: tuple[str, ...]
     hole_axis: np.ndarray
     cone_deg: float
+    seat: np.ndarray | None = None
     reference: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "head", np.asarray(self.head, dtype=np.float64))
+        seat = self.head if self.seat is None else self.seat
+        object.__setattr__(self, "seat", np.asarray(seat, dtype=np.float64))
         object.__setattr__(self, "axis", unit(self.axis))
         object.__setattr__(self, "hole_axis", unit(self.hole_axis))
         if self.reference is not None:
@@ -188,6 +192,12 @@ class Screw:
     def tip(self) -> np.ndarray:
         """The screw's tip, (3,) mm."""
         return self.head + self.length * self.axis
+
+    @property
+    def seat_offset(self) -> float:
+        """How far the head's top lies from its hole's seat, mm: 0 when the screw is seated
+        (a variable-angle head turns about the seat's centre)."""
+        return float(np.linalg.norm(self.head - self.seat))
 
     @property
     def angulation_deg(self) -> float:
@@ -319,6 +329,7 @@ class Implant:
             replace(
                 s,
                 head=apply(transform, s.head[None])[0],
+                seat=apply(transform, s.seat[None])[0],
                 axis=rotation @ s.axis,
                 hole_axis=rotation @ s.hole_axis,
                 reference=None if s.reference is None else rotation @ s.reference,

@@ -437,6 +437,7 @@ def fit_screws(
             holds=hole.holds,
             hole_axis=hole.axis,
             cone_deg=hole.cone_deg,
+            seat=hole.head,
             reference=frame[:, 0],
         )
         screws.append(screw)
