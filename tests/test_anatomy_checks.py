@@ -29,6 +29,7 @@ def checked(file: str, **settings):
     [
         ("empty.stl", "the file is empty"),
         ("garbage.stl", "garbage.stl"),
+        ("truncated.stl", "header declares 320 triangles .* holds 5101 bytes .* truncated"),
         ("nan.obj", "1 vertex coordinate"),
         ("open_large.off", "the surface is open: 1 hole"),
         ("metres.stl", "looks like metres: give --units m"),

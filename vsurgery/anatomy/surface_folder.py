@@ -63,6 +63,8 @@ def read_surface(path: Path) -> trimesh.Trimesh | None:
     """Return the surface in `path`, or raise `AnatomyError` if it cannot be read."""
     if path.stat().st_size == 0:
         raise AnatomyError(f"{path}: the file is empty")
+    if path.suffix.lower() == ".stl":
+        _check_binary_stl_size(path)
     try:
         loaded = trimesh.load_mesh(path, process=False)
     except Exception as exc:  # trimesh raises many types for a bad file
@@ -72,6 +74,35 @@ def read_surface(path: Path) -> trimesh.Trimesh | None:
     if not isinstance(loaded, trimesh.Trimesh):
         return None
     return loaded
+
+
+def _check_binary_stl_size(path: Path) -> None:
+    """Raise `AnatomyError` if `path` is a binary STL whose size is not what its header's
+    triangle count makes it (84 bytes and 50 a triangle): a truncated or padded file, which
+    a reader would otherwise take for a text STL and fail on in another way."""
+    size = path.stat().st_size
+    with path.open("rb") as stream:
+        head = stream.read(84)
+    if head[:5].lower() == b"solid" and _looks_like_text(path):
+        return
+    if len(head) < 84:
+        raise AnatomyError(f"{path}: a binary STL of {size} bytes, shorter than its 84-byte header")
+    triangles = int.from_bytes(head[80:84], "little")
+    expected = 84 + 50 * triangles
+    if size != expected:
+        whole = (size - 84) // 50
+        raise AnatomyError(
+            f"{path}: a binary STL whose header declares {triangles} triangles "
+            f"({expected} bytes), but the file holds {size} bytes ({whole} whole "
+            f"triangles): it is {'truncated' if size < expected else 'padded or corrupt'}"
+        )
+
+
+def _looks_like_text(path: Path) -> bool:
+    """Whether an STL that starts with 'solid' is text (binary files may start so too)."""
+    with path.open("rb") as stream:
+        sample = stream.read(4096)
+    return b"\0" not in sample and (b"facet" in sample or len(sample) < 4096)
 
 
 def load_folder(

@@ -71,6 +71,8 @@ def main() -> None:
     write_obj(HERE / "fin.obj", fin_vertices, np.vstack([s.faces, [[a, b, len(s.vertices)]]]))
     write_obj(HERE / "nonmanifold.obj", *voxel_ring())
     sphere(0.005).export(HERE / "metres.stl")  # a 5 mm sphere written in metres
+    # A binary STL cut off in its 101st triangle (an interrupted copy).
+    (HERE / "truncated.stl").write_bytes(sphere().export(file_type="stl")[: 84 + 50 * 100 + 17])
     two = trimesh.util.concatenate([sphere(), sphere(centre=(20.0, 0.0, 0.0))])
     two.export(HERE / "pieces.off")
     for folder, files in {
