@@ -4,15 +4,23 @@
 #   ./run.sh study [OUT]     the reference study's stages that exist, on the shipped wrist
 #                            (default OUT: out/study)
 #   ./run.sh test [ARGS]     the test suite (ARGS go to pytest)
+#   ./run.sh lock            refresh requirements.lock to the newest releases, run the
+#                            suite on them in a new venv, and keep the new lock only if it passes
+#   ./run.sh latest [ARGS]   run the suite on the newest releases (a scratch venv), and list
+#                            what differs from the lock; the lock is left as it is
 #
 # Set-up: Python >= 3.11 with venv; as root on Debian, the missing Debian packages
 # (python3-venv, CalculiX ccx, OpenBLAS) are installed with apt-get. Python packages come
-# from PyPI into .venv; the set-up is redone only when a pyproject.toml changes.
+# from requirements.lock (exact versions and hashes), so that a fresh clone gets what the
+# suite passed on; the venv is rebuilt when the lock or a pyproject.toml changes.
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 cd "$here"
 venv="$here/.venv"
+lock="$here/requirements.lock"
 python=${PYTHON:-python3}
+# The repository's own distributions, installed editable over the locked packages.
+local_dists=(-e ".[test]" -e plugins/wrist -e implants/fca-plates)
 
 say() { printf 'run.sh: %s\n' "$*" >&2; }
 
@@ -35,24 +43,66 @@ debian_packages() {
   fi
 }
 
-setup() {
-  debian_packages
+check_python() {
   "$python" -c 'import sys; sys.exit(sys.version_info < (3, 11))' \
     || { say "Python 3.11 or newer is needed; $python is $("$python" --version 2>&1)"; exit 1; }
-  if [ ! -x "$venv/bin/python" ]; then
-    say "creating $venv"
-    "$python" -m venv "$venv"
-  fi
+}
+
+# venv_from_lock VENV LOCKFILE: a new venv holding exactly the lock's packages (hashes
+# checked, nothing resolved), then this repository's distributions on top, editable.
+venv_from_lock() {
+  local target=$1 lockfile=$2
+  rm -rf "$target"
+  "$python" -m venv "$target"
+  "$target/bin/python" -m pip install -q --require-hashes --no-deps -r "$lockfile"
+  "$target/bin/python" -m pip install -q --no-deps --no-build-isolation "${local_dists[@]}"
+  "$target/bin/python" -m pip check >/dev/null \
+    || { "$target/bin/python" -m pip check >&2; say "the lock is inconsistent: refresh it (./run.sh lock)"; exit 1; }
+}
+
+setup() {
+  debian_packages
+  check_python
   local stamp
-  stamp=$(cat pyproject.toml plugins/*/pyproject.toml implants/*/pyproject.toml | sha256sum | cut -c1-16)
+  stamp=$(cat "$lock" pyproject.toml plugins/*/pyproject.toml implants/*/pyproject.toml | sha256sum | cut -c1-16)
   if [ "$(cat "$venv/.vsurgery-setup" 2>/dev/null)" != "$stamp" ]; then
-    say "installing vsurgery and its plugin distributions into $venv"
-    "$venv/bin/python" -m pip install -q --upgrade pip
-    local dists=(-e ".[test]")
-    for d in plugins/*/ implants/*/; do dists+=(-e "$d"); done
-    "$venv/bin/python" -m pip install -q "${dists[@]}"
+    say "installing the locked packages, vsurgery and its plugin distributions into $venv"
+    venv_from_lock "$venv" "$lock"
     echo "$stamp" > "$venv/.vsurgery-setup"
   fi
+}
+
+# compile_newest OUT: the newest releases that satisfy requirements.in, pinned with hashes.
+compile_newest() {
+  local out=$1 tools="$here/.venv-tools"
+  if [ ! -x "$tools/bin/pip-compile" ]; then
+    "$python" -m venv "$tools"
+    "$tools/bin/python" -m pip install -q 'pip-tools>=7.4,<8'
+  fi
+  say "resolving the newest releases (pip-compile; a few minutes)"
+  "$tools/bin/pip-compile" --quiet --upgrade --generate-hashes --allow-unsafe --strip-extras \
+    --no-emit-index-url --no-emit-find-links --no-header --annotation-style line \
+    --output-file "$out" requirements.in 2>/dev/null
+  # The editable lines name this clone's folders by absolute path: set-up installs them
+  # from the clone itself.
+  sed -i -e '/^-e /d' -e '/^# WARNING: pip install will require/d' -e '/^# Consider using a hashable URL/d' "$out"
+}
+
+# versions FILE: "name==version" lines of a lock.
+versions() { grep -oE '^[a-z0-9][a-z0-9._-]*==[^ ;\\]+' "$1" | sort; }
+
+# suite_on_newest: the suite in a scratch venv of the newest releases; its lock in
+# requirements.lock.new. Returns the suite's status.
+suite_on_newest() {
+  local scratch="$here/.venv-newest"
+  compile_newest "$lock.new"
+  venv_from_lock "$scratch" "$lock.new"
+  local changes
+  changes=$(diff <(versions "$lock") <(versions "$lock.new") | sed -n 's/^</  locked:/p; s/^>/  newest:/p' || true)
+  say "what the newest releases change from requirements.lock:${changes:+$'\n'}${changes:-  nothing}"
+  local status=0
+  "$scratch/bin/python" -m pytest "$@" || status=$?
+  return $status
 }
 
 job=${1:-}
@@ -76,8 +126,27 @@ case "$job" in
     setup
     exec "$venv/bin/python" -m pytest "$@"
     ;;
+  lock)
+    debian_packages
+    check_python
+    if suite_on_newest -q; then
+      mv "$lock.new" "$lock"
+      say "the suite passed on the newest releases: requirements.lock refreshed; commit it"
+    else
+      say "the suite failed on the newest releases: requirements.lock kept; the candidate is $lock.new"
+      exit 1
+    fi
+    ;;
+  latest)
+    debian_packages
+    check_python
+    status=0
+    suite_on_newest "$@" || status=$?
+    rm -f "$lock.new"
+    exit $status
+    ;;
   *)
-    sed -n '2,11s/^# \{0,1\}//p' "$0"
+    sed -n '2,15s/^# \{0,1\}//p' "$0"
     exit 2
     ;;
 esac
