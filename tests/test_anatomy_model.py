@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 import trimesh
 
-from vsurgery.anatomy import AnatomicalFrame, Anatomy, rotation_about, translation
+from vsurgery.anatomy import AnatomicalFrame, Anatomy
 from vsurgery.errors import AnatomyError
+from vsurgery.geometry.transforms import rigid, rotation_about
 
 R = 5.0  # sphere radius, mm
 D = 11.0  # centre distance, mm: a 1 mm gap on the axis
@@ -61,7 +62,7 @@ def test_the_joint_surface_is_the_analytic_cap(spheres):
 
 
 def test_moving_a_bone_moves_its_landmarks_and_rejoins(spheres):
-    moved = spheres.transform_bone("capitate", translation([0.5, 0, 0]))
+    moved = spheres.transform_bone("capitate", rigid(translation=[0.5, 0, 0]))
     assert moved.joint("lunate", "capitate").min_gap == pytest.approx(1.5, abs=0.03)
     np.testing.assert_allclose(
         moved.bone("capitate").landmarks.centroid, [D + 0.5, 0, 0], atol=1e-6
@@ -72,7 +73,7 @@ def test_moving_a_bone_moves_its_landmarks_and_rejoins(spheres):
 
 
 def test_a_rotation_about_the_centroid_keeps_the_centroid_and_turns_the_axes(spheres):
-    turn = rotation_about([D, 0, 0], [0, 0, 1], 30.0)
+    turn = rotation_about([0, 0, 1], 30.0, [D, 0, 0])
     before = spheres.bone("capitate").landmarks
     after = spheres.transform_bone("capitate", turn).bone("capitate").landmarks
     np.testing.assert_allclose(after.centroid, before.centroid, atol=1e-9)
@@ -80,7 +81,7 @@ def test_a_rotation_about_the_centroid_keeps_the_centroid_and_turns_the_axes(sph
 
 
 def test_moving_apart_removes_the_joint(spheres):
-    apart = spheres.transform_bone("capitate", translation([5.0, 0, 0]))
+    apart = spheres.transform_bone("capitate", rigid(translation=[5.0, 0, 0]))
     assert apart.joints == ()
     with pytest.raises(AnatomyError, match="no joint between lunate and capitate"):
         apart.joint("lunate", "capitate")
@@ -114,7 +115,7 @@ def test_bones_and_their_meshes_are_read_only(spheres):
 
 
 def test_a_mirrored_anatomy_is_a_left_wrist_with_outward_bones(spheres):
-    shifted = spheres.transform_bone("capitate", translation([0, 2.0, 0]))
+    shifted = spheres.transform_bone("capitate", rigid(translation=[0, 2.0, 0]))
     left = shifted.mirrored()
     assert left.side == "left"
     np.testing.assert_allclose(left.frame.radial, [0, -1, 0])

@@ -10,7 +10,6 @@ from vsurgery.anatomy.landmarks import Landmarks
 from vsurgery.anatomy.load import load_anatomy
 from vsurgery.anatomy.model import Anatomy, Bone, JointSettings, Note
 from vsurgery.anatomy.names import BONE_NAMES, canonical_name
-from vsurgery.anatomy.transforms import rotation_about, translation
 
 __all__ = [
     "BONE_NAMES",
@@ -25,6 +24,4 @@ __all__ = [
     "canonical_name",
     "derive_frame",
     "load_anatomy",
-    "rotation_about",
-    "translation",
 ]

@@ -7,7 +7,7 @@ new anatomy and leaves the old one as it was::
 
     wrist = load_anatomy("wrist")
     lunate = wrist.bone("lunate").landmarks.centroid
-    moved = wrist.transform_bone("lunate", rotation_about(lunate, wrist.frame.radial, 10.0))
+    moved = wrist.transform_bone("lunate", rotation_about(wrist.frame.radial, 10.0, lunate))
     without = moved.without_bone("scaphoid")          # its joints go with it
     wrist.joint("lunate", "capitate").surface("lunate").faces   # faces that carry cartilage
 
