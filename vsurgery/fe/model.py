@@ -1,6 +1,6 @@
 """Hold a solver-neutral finite-element model, immutable and checked on construction.
 
-An `FEModel` is what every solver reads (DESIGN.md): nodes, element blocks, materials and
+An `FEModel` is what every solver reads: nodes, element blocks, materials and
 sections, node and element sets, element-face surfaces, springs and rigid connectors, ties,
 contact pairs, and steps with their boundary conditions, loads and output requests.
 Units: mm, N, MPa, s.
