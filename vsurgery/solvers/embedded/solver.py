@@ -43,6 +43,7 @@ import scipy.sparse as sp
 from vsurgery import __version__
 from vsurgery.errors import ModelError, SolverError
 from vsurgery.fe.model import FEModel
+from vsurgery.solvers.embedded import NAME
 from vsurgery.solvers.embedded import contact as contact_mod
 from vsurgery.solvers.embedded.assembly import (
     NEO_HOOKEAN,
@@ -65,7 +66,6 @@ from vsurgery.solvers.solution import (
 
 log = logging.getLogger(__name__)
 
-NAME = "embedded"
 FORCE_TOLERANCE = 1e-4
 ENERGY_TOLERANCE = 1e-8
 MAX_ITERATIONS = 25
