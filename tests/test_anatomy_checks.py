@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from vsurgery.anatomy.checks import CheckSettings, check_surface
+from vsurgery.anatomy.checks import ImportSettings, check_surface
 from vsurgery.anatomy.load import load_anatomy
 from vsurgery.anatomy.surface_folder import read_surface
 from vsurgery.errors import AnatomyError, InputError
@@ -21,7 +21,7 @@ SPHERE_VOLUME = 4 / 3 * np.pi * 5.0**3  # the files' 5 mm spheres (faceted: 3% l
 
 def checked(file: str, **settings):
     path = BAD / file
-    return check_surface("lunate", read_surface(path), str(path), CheckSettings(**settings))
+    return check_surface("lunate", read_surface(path), str(path), ImportSettings(**settings))
 
 
 @pytest.mark.parametrize(
@@ -69,7 +69,7 @@ def test_metres_are_converted_when_the_user_says_so():
 
 def test_units_must_be_mm_or_m():
     with pytest.raises(InputError, match="units 'cm'"):
-        CheckSettings(units="cm")
+        ImportSettings(units="cm")
 
 
 def test_two_files_for_one_bone_are_refused():
@@ -85,7 +85,9 @@ def test_overlapping_bones_are_refused_beyond_the_tolerance():
         AnatomyError, match=r"capitate and lunate by 1\.9\d mm|lunate and capitate by 1\.9\d mm"
     ):
         load_anatomy(BAD / "overlap", side="right")
-    anatomy = load_anatomy(BAD / "overlap", side="right", checks=CheckSettings(max_overlap_mm=3.0))
+    anatomy = load_anatomy(
+        BAD / "overlap", side="right", checks=ImportSettings(max_overlap_mm=3.0)
+    )
     assert any(n.kind == "warning" and "overlaps" in n.message for n in anatomy.log)
 
 

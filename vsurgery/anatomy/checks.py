@@ -37,8 +37,8 @@ Units = Literal["mm", "m"]
 
 
 @dataclass(frozen=True, kw_only=True)
-class CheckSettings:
-    """Limits of the import checks.
+class ImportSettings:
+    """The settings of an import: the input's units and the limits of its checks.
 
     units : the unit of the input's coordinates, "mm" or "m" (converted to mm).
     max_hole_rim_mm : holes whose rim is at most this long are closed; larger are refused.
@@ -60,7 +60,7 @@ class CheckSettings:
 
 
 def check_surface(
-    name: str, mesh: trimesh.Trimesh | None, source: str, settings: CheckSettings
+    name: str, mesh: trimesh.Trimesh | None, source: str, settings: ImportSettings
 ) -> tuple[trimesh.Trimesh, list[Note]]:
     """Return bone `name`'s surface from `source` checked and repaired, with the notes.
 
@@ -165,7 +165,7 @@ def check_surface(
     return mesh, notes
 
 
-def check_overlaps(meshes: Mapping[str, trimesh.Trimesh], settings: CheckSettings) -> list[Note]:
+def check_overlaps(meshes: Mapping[str, trimesh.Trimesh], settings: ImportSettings) -> list[Note]:
     """Return warnings for bones that interpenetrate slightly; raise `AnatomyError` for
     any pair deeper than `settings.max_overlap_mm` (python-fcl, vertex depth)."""
     colliders = {name: Collider(mesh, name) for name, mesh in meshes.items()}
@@ -190,7 +190,7 @@ def check_overlaps(meshes: Mapping[str, trimesh.Trimesh], settings: CheckSetting
 def checked_anatomy(
     surfaces: Mapping[str, tuple[trimesh.Trimesh | None, str]],
     *,
-    settings: CheckSettings | None = None,
+    settings: ImportSettings | None = None,
     side: Side | None = None,
     frame: AnatomicalFrame | None = None,
     joint_settings: JointSettings | None = None,
@@ -202,7 +202,7 @@ def checked_anatomy(
     """Return the anatomy of `surfaces` (bone name to (mesh, where it came from)) after
     the checks, with every note in its log. `require` names bones that must be present;
     `frame` (else derived), `points` (extra landmarks) go to `Anatomy.from_surfaces`."""
-    settings = settings or CheckSettings()
+    settings = settings or ImportSettings()
     notes = list(log)
     meshes = {}
     for name, (mesh, source) in surfaces.items():

@@ -23,7 +23,7 @@ import numpy as np
 import trimesh
 from scipy import ndimage
 
-from vsurgery.anatomy.checks import CheckSettings, checked_anatomy
+from vsurgery.anatomy.checks import ImportSettings, checked_anatomy
 from vsurgery.anatomy.frame import Side
 from vsurgery.anatomy.model import Anatomy, JointSettings, Note
 from vsurgery.anatomy.names import canonical_name
@@ -135,7 +135,7 @@ def load_label_map(
     side: Side | None = None,
     target_edge: float = TARGET_EDGE_MM,
     require: Iterable[str] = (),
-    checks: CheckSettings | None = None,
+    checks: ImportSettings | None = None,
     joint_settings: JointSettings | None = None,
 ) -> Anatomy:
     """Return the anatomy of the labelled bones in the image `source` (see the module)."""
@@ -176,7 +176,7 @@ def load_label_map(
     spacing = np.linalg.norm(affine[:3, :3], axis=0)
     return checked_anatomy(
         surfaces,
-        settings=checks or CheckSettings(units=units),  # type: ignore[arg-type]
+        settings=checks or ImportSettings(units=units),  # type: ignore[arg-type]
         side=side,
         joint_settings=joint_settings,
         metadata={

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from vsurgery.anatomy.checks import CheckSettings, checked_anatomy
+from vsurgery.anatomy.checks import ImportSettings, checked_anatomy
 from vsurgery.anatomy.frame import AnatomicalFrame, Side
 from vsurgery.anatomy.importers import SURFACE_SUFFIXES
 from vsurgery.anatomy.model import Anatomy, JointSettings, Note
@@ -112,7 +112,7 @@ def load_folder(
     units: str = "mm",
     side: Side | None = None,
     require: Iterable[str] = (),
-    checks: CheckSettings | None = None,
+    checks: ImportSettings | None = None,
     joint_settings: JointSettings | None = None,
 ) -> Anatomy:
     """Return the anatomy of the surface files in folder `source` (see the module)."""
@@ -159,7 +159,7 @@ def load_folder(
         )
     if not chosen:
         raise AnatomyError(f"{folder}: no file names a bone; add a mapping.json")
-    settings = checks or CheckSettings(units=units)  # type: ignore[arg-type]
+    settings = checks or ImportSettings(units=units)  # type: ignore[arg-type]
     metadata = {
         **(record["metadata"] if record else {}),
         "source": str(folder),

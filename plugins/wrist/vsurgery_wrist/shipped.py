@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 import trimesh
 
-from vsurgery.anatomy.checks import CheckSettings, check_overlaps, check_surface
+from vsurgery.anatomy.checks import ImportSettings, check_overlaps, check_surface
 from vsurgery.anatomy.frame import AnatomicalFrame, Side
 from vsurgery.anatomy.joints import joints_from_arrays
 from vsurgery.anatomy.model import Anatomy, JointSettings, Note
@@ -75,7 +75,7 @@ def read_carpus() -> tuple[dict[str, trimesh.Trimesh], AnatomicalFrame, list[Not
     surfaces: dict[str, trimesh.Trimesh] = {}
     for name, bone in placed.items():
         # The checks close the pisiform's small holes and drop its two loose specks.
-        surfaces[name], notes = check_surface(name, bone.mesh, str(bone.source), CheckSettings())
+        surfaces[name], notes = check_surface(name, bone.mesh, str(bone.source), ImportSettings())
         log.extend(notes)
     frame = AnatomicalFrame(
         origin=surfaces["capitate"].center_mass,
@@ -128,7 +128,7 @@ def load_wrist(
             ),
         )
     )
-    settings = CheckSettings()
+    settings = ImportSettings()
     for name, mesh in built.items():
         built[name], _ = check_surface(name, mesh, "synthesised", settings)
     log.extend(check_overlaps({**built, **surfaces}, settings))
