@@ -201,7 +201,7 @@ def contact_points(faces: dict[int, np.ndarray], nodes: np.ndarray):
     return np.concatenate(point_nodes), np.concatenate(values), np.concatenate(areas)
 
 
-class ContactPair:
+class PenaltyContact:
     """A slave surface pressed against a master surface through a penalty interaction.
 
     The slave side is sampled at the Gauss points of its faces (a point-to-surface

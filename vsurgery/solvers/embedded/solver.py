@@ -207,14 +207,14 @@ class EmbeddedSolve:
         self.connector_names = {c.name for c in self.model.connectors}
         return Springs(groups, self.nodes, follow=self.nlgeom)
 
-    def _contacts(self) -> list[contact_mod.ContactPair]:
+    def _contacts(self) -> list[contact_mod.PenaltyContact]:
         pairs = []
         for pair in self.model.contacts:
             interaction = self.model.interaction(pair.interaction)
             kt = interaction.stick_stiffness or interaction.stiffness
             slave = self.model.surface_faces(pair.slave)
             master = self.model.surface_faces(pair.master)
-            cp = contact_mod.ContactPair(
+            cp = contact_mod.PenaltyContact(
                 pair.name,
                 slave,
                 master,
