@@ -7,7 +7,7 @@ import pytest
 from vsurgery.errors import PluginError, UnknownNameError
 from vsurgery.plugins.manager import get_plugin_manager
 from vsurgery.plugins.registry import Registry
-from vsurgery.plugins.types import ImplantFamily, Material
+from vsurgery.plugins.types import ImplantFamily, MaterialModel
 
 PLATES = """
 from vsurgery import hookimpl
@@ -21,8 +21,8 @@ def vsurgery_implants():
 
 
 def test_lookup_returns_the_descriptor(registry):
-    material = registry.material("linear-elastic")
-    assert isinstance(material, Material)
+    material = registry.material_model("linear-elastic")
+    assert isinstance(material, MaterialModel)
     assert [p.name for p in material.parameters] == ["E", "nu"]
 
 
@@ -100,16 +100,16 @@ def test_a_plugin_yielding_the_wrong_type_is_named(make_distribution):
         {
             "mixed_mod": """
         from vsurgery import hookimpl
-        from vsurgery.plugins.types import Material
+        from vsurgery.plugins.types import MaterialModel
 
         @hookimpl
         def vsurgery_implants():
-            yield Material(name="steel", description="not an implant")
+            yield MaterialModel(name="steel", description="not an implant")
         """
         },
     )
     registry = Registry(get_plugin_manager(autoload=True))
-    with pytest.raises(PluginError, match=r"'mixed' \(mixed-up 1.0\) yielded Material"):
+    with pytest.raises(PluginError, match=r"'mixed' \(mixed-up 1.0\) yielded MaterialModel"):
         registry.names(ImplantFamily)
 
 
@@ -135,5 +135,7 @@ def test_a_plugin_whose_hook_raises_is_named(make_distribution):
 
 def test_unknown_name_without_a_close_match_still_reads_as_a_sentence(registry):
     with pytest.raises(UnknownNameError) as caught:
-        registry.material("unobtainium-foam")
-    assert str(caught.value).startswith("unknown material 'unobtainium-foam'; known materials: ")
+        registry.material_model("unobtainium-foam")
+    assert str(caught.value).startswith(
+        "unknown material model 'unobtainium-foam'; known material models: "
+    )

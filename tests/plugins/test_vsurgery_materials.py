@@ -7,7 +7,7 @@ from vsurgery.fe.materials import elastic_from_neo_hookean, neo_hookean_from_ela
 
 
 def test_builtin_materials(registry):
-    assert registry.names(type(registry.material("linear-elastic"))) == [
+    assert registry.names(type(registry.material_model("linear-elastic"))) == [
         "linear-elastic",
         "neo-hookean",
     ]
@@ -34,18 +34,18 @@ def test_cartilage_constants_of_the_study():
 )
 def test_inadmissible_constants_are_refused(registry, name, values, message):
     with pytest.raises(InputError, match=message):
-        registry.material(name).check(**values)
+        registry.material_model(name).check(**values)
 
 
 def test_a_third_party_material(registry_with):
     registry = registry_with("""
         from vsurgery import hookimpl
-        from vsurgery.plugins.types import Material, Parameter
+        from vsurgery.plugins.types import MaterialModel, Parameter
 
         @hookimpl
         def vsurgery_materials():
-            yield Material(name="mooney-rivlin", description="two-term rubber",
+            yield MaterialModel(name="mooney-rivlin", description="two-term rubber",
                            parameters=(Parameter(name="C10", default=None, unit="MPa"),
                                        Parameter(name="C01", default=None, unit="MPa")))
         """)
-    assert [p.unit for p in registry.material("mooney-rivlin").parameters] == ["MPa", "MPa"]
+    assert [p.unit for p in registry.material_model("mooney-rivlin").parameters] == ["MPa", "MPa"]

@@ -10,7 +10,7 @@ from collections.abc import Iterator
 
 from vsurgery import hookimpl
 from vsurgery.errors import InputError
-from vsurgery.plugins.types import Material, Parameter
+from vsurgery.plugins.types import MaterialModel, Parameter
 
 LINEAR_ELASTIC = "linear-elastic"
 NEO_HOOKEAN = "neo-hookean"
@@ -52,9 +52,9 @@ def elastic_from_neo_hookean(C10: float, D1: float) -> tuple[float, float]:
 
 
 @hookimpl
-def vsurgery_materials() -> Iterator[Material]:
+def vsurgery_materials() -> Iterator[MaterialModel]:
     """Yield the isotropic linear-elastic and compressible neo-Hookean models."""
-    yield Material(
+    yield MaterialModel(
         name=LINEAR_ELASTIC,
         description="isotropic Hooke's law, small strain",
         parameters=(
@@ -72,7 +72,7 @@ def vsurgery_materials() -> Iterator[Material]:
         ),
         check=check_linear_elastic,
     )
-    yield Material(
+    yield MaterialModel(
         name=NEO_HOOKEAN,
         description="compressible neo-Hookean, W = C10 (I1bar - 3) + (J - 1)^2 / D1",
         parameters=(

@@ -26,7 +26,7 @@ from vsurgery.plugins.types import (
     LigamentModel,
     LigamentSet,
     LoadCase,
-    Material,
+    MaterialModel,
     Reporter,
     Solver,
     SurgicalStep,
@@ -109,17 +109,17 @@ def vsurgery_load_cases() -> Iterable[LoadCase]:
 
 
 @hookspec
-def vsurgery_materials() -> Iterable[Material]:
+def vsurgery_materials() -> Iterable[MaterialModel]:
     """Yield the constitutive models of solids this plugin provides.
 
     Called when an FE model's materials are checked and when a solver maps them. Each
-    `Material` declares its constants with units and checks that they are admissible.
+    `MaterialModel` declares its constants with units and checks that they are admissible.
 
     Example::
 
         @vsurgery.hookimpl
         def vsurgery_materials():
-            yield Material(name="linear-elastic", description="isotropic Hooke's law",
+            yield MaterialModel(name="linear-elastic", description="isotropic Hooke's law",
                            parameters=(Parameter(name="E", default=None, unit="MPa",
                                                  minimum=0.0),
                                        Parameter(name="nu", default=None, unit="-",

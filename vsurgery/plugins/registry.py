@@ -23,7 +23,7 @@ from vsurgery.plugins.types import (
     LigamentModel,
     LigamentSet,
     LoadCase,
-    Material,
+    MaterialModel,
     Reporter,
     Solver,
     SurgicalStep,
@@ -38,7 +38,7 @@ KIND_NAMES: dict[type[Descriptor], str] = {
     LigamentModel: "ligament model",
     LigamentSet: "ligament set",
     LoadCase: "load case",
-    Material: "material",
+    MaterialModel: "material model",
     SurgicalStep: "surgical step",
     Solver: "solver",
     Reporter: "reporter",
@@ -82,9 +82,9 @@ class Registry:
         """Return the load case called `name`."""
         return self.get(LoadCase, name)
 
-    def material(self, name: str) -> Material:
+    def material_model(self, name: str) -> MaterialModel:
         """Return the material model called `name`."""
-        return self.get(Material, name)
+        return self.get(MaterialModel, name)
 
     def step(self, name: str) -> SurgicalStep:
         """Return the surgical step called `name`."""

@@ -163,7 +163,7 @@ class LoadCase(Parametrised):
 
 
 @dataclass(frozen=True, kw_only=True)
-class Material(Parametrised):
+class MaterialModel(Parametrised):
     """A constitutive model of a solid (linear elastic, neo-Hookean).
 
     `check(**parameters)` raises `InputError` when the constants are not physically
@@ -213,7 +213,7 @@ HOOK_TYPES: dict[str, tuple[type[Descriptor], ...]] = {
     "vsurgery_implants": (ImplantFamily,),
     "vsurgery_ligament_models": (LigamentModel, LigamentSet),
     "vsurgery_load_cases": (LoadCase,),
-    "vsurgery_materials": (Material,),
+    "vsurgery_materials": (MaterialModel,),
     "vsurgery_steps": (SurgicalStep,),
     "vsurgery_solvers": (Solver,),
     "vsurgery_reporters": (Reporter,),
