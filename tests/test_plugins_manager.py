@@ -132,3 +132,29 @@ def test_importing_vsurgery_loads_no_plugin():
         [sys.executable, "-c", code], capture_output=True, text=True, check=True
     ).stdout
     assert out.strip() == "[]"
+
+
+#: What registering must not import: each takes a noticeable share of a second (trimesh
+#: with fcl and manifold3d about 0.7 s here). numpy and meshio are not listed: the CalculiX
+#: back end still lives in its package's face, which its plugin module is (issue 15, part 5).
+HEAVY = ("trimesh", "fcl", "manifold3d", "scipy", "matplotlib", "skimage", "nibabel", "pyamg")
+
+
+def test_registering_and_listing_every_plugin_imports_no_heavy_library():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from vsurgery.plugins.manager import get_plugin_manager\n"
+        "from vsurgery.plugins.registry import Registry, iter_all\n"
+        "entries = list(iter_all(Registry(get_plugin_manager(autoload=True))))\n"
+        f"heavy = sorted(m for m in sys.modules if m.split('.')[0] in {HEAVY!r})\n"
+        "print(len(entries), heavy)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout
+    count, heavy = out.split(" ", 1)
+    assert int(count) >= 17  # the built-in and shipped plugins were all listed
+    assert heavy.strip() == "[]"

@@ -10,6 +10,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from vsurgery import hookimpl
+from vsurgery.lazy import lazy
 from vsurgery.plugins.types import Importer
 
 #: File suffixes each importer reads (checked here, cheaply, before any heavy import).
@@ -28,30 +29,18 @@ def _is_label_map(source: str) -> bool:
     return str(source).lower().endswith(LABEL_MAP_SUFFIXES) and Path(source).is_file()
 
 
-def _load_folder(source, **options):
-    from vsurgery.anatomy.surface_folder import load_folder
-
-    return load_folder(source, **options)
-
-
-def _load_label_map(source, **options):
-    from vsurgery.anatomy.label_map import load_label_map
-
-    return load_label_map(source, **options)
-
-
 @hookimpl
 def vsurgery_importers() -> Iterator[Importer]:
     """Yield the surface-folder and label-map importers."""
     yield Importer(
         name="surface-folder",
         description="a folder of one STL/PLY/OBJ/OFF surface per bone, named by file or mapping",
-        load=_load_folder,
+        load=lazy("vsurgery.anatomy.surface_folder:load_folder"),
         accepts=_is_surface_folder,
     )
     yield Importer(
         name="label-map",
         description="a NIfTI or NRRD label map with a label table, meshed by marching cubes",
-        load=_load_label_map,
+        load=lazy("vsurgery.anatomy.label_map:load_label_map"),
         accepts=_is_label_map,
     )

@@ -14,28 +14,16 @@ Each step is a pure function from one `Construct` to the next that records what 
 
 from __future__ import annotations
 
-import importlib
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 
 from vsurgery import hookimpl
+from vsurgery.lazy import lazy
 from vsurgery.plugins.types import Parameter, SurgicalStep
 
 #: The poles a partial excision can take off: the ends of a bone's long axis.
 POLES = ("distal", "proximal", "radial", "ulnar", "dorsal", "palmar")
 #: The anatomical planes a realignment measures its angle in.
 PLANES = ("sagittal", "coronal", "transverse")
-
-
-def _step(module: str, function: str) -> Callable:
-    """Return a step function that imports its module on first use: the registry imports
-    this plugin at start-up, and the geometry libraries take seconds to load."""
-
-    def apply(construct, **parameters):
-        return getattr(importlib.import_module(module), function)(construct, **parameters)
-
-    apply.__name__ = function
-    apply.__doc__ = f"Run `{module}.{function}`."
-    return apply
 
 
 def _bone(description: str) -> Parameter:
@@ -75,7 +63,7 @@ def vsurgery_steps() -> Iterator[SurgicalStep]:
                 description="partial excision: the plane's normal, into the part removed",
             ),
         ),
-        apply=_step("vsurgery.surgery.excision", "excise"),
+        apply=lazy("vsurgery.surgery.excision:excise"),
     )
     yield SurgicalStep(
         name="realign",
@@ -111,13 +99,13 @@ def vsurgery_steps() -> Iterator[SurgicalStep]:
                 description="the deepest overlap with another bone accepted",
             ),
         ),
-        apply=_step("vsurgery.surgery.alignment", "realign"),
+        apply=lazy("vsurgery.surgery.alignment:realign"),
     )
     yield SurgicalStep(
         name="remove_cartilage",
         description="remove the cartilage between a set of bones",
         parameters=(Parameter(name="bones", default=None, description="the bones (a list)"),),
-        apply=_step("vsurgery.surgery.fusion", "remove_cartilage"),
+        apply=lazy("vsurgery.surgery.fusion:remove_cartilage"),
     )
     yield SurgicalStep(
         name="fuse",
@@ -126,7 +114,7 @@ def vsurgery_steps() -> Iterator[SurgicalStep]:
             Parameter(name="bones", default=None, description="the bones (a list)"),
             Parameter(name="name", default=None, description="the block's name"),
         ),
-        apply=_step("vsurgery.surgery.fusion", "fuse"),
+        apply=lazy("vsurgery.surgery.fusion:fuse"),
     )
     yield SurgicalStep(
         name="place_implant",
@@ -144,6 +132,6 @@ def vsurgery_steps() -> Iterator[SurgicalStep]:
             Parameter(name="ream", default=True, description="cut the plate's seat"),
             Parameter(name="drill", default=True, description="drill the screw holes"),
         ),
-        apply=_step("vsurgery.surgery.placement", "place_implant"),
+        apply=lazy("vsurgery.surgery.placement:place_implant"),
         uses_registry=True,
     )

@@ -8,21 +8,11 @@ Lengths in mm, angles in degrees.
 
 from __future__ import annotations
 
-import importlib
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 
 from vsurgery import hookimpl
+from vsurgery.lazy import lazy
 from vsurgery.plugins.types import ImplantFamily, Parameter
-
-
-def _lazy(module: str, function: str) -> Callable:
-    def call(*args, **kwargs):
-        return getattr(importlib.import_module(f"vsurgery_fca_plates.{module}"), function)(
-            *args, **kwargs
-        )
-
-    call.__name__ = function
-    return call
 
 
 def _common(thickness: float) -> tuple[Parameter, ...]:
@@ -95,8 +85,8 @@ def vsurgery_implants() -> Iterator[ImplantFamily]:
             ),
             *_common(1.5),
         ),
-        place=_lazy("spider", "place"),
-        build=_lazy("spider", "build"),
+        place=lazy("vsurgery_fca_plates.spider:place"),
+        build=lazy("vsurgery_fca_plates.spider:build"),
     )
     yield ImplantFamily(
         name="radial-offset",
@@ -120,6 +110,6 @@ def vsurgery_implants() -> Iterator[ImplantFamily]:
             ),
             *_common(1.6),
         ),
-        place=_lazy("radial", "place"),
-        build=_lazy("radial", "build"),
+        place=lazy("vsurgery_fca_plates.radial:place"),
+        build=lazy("vsurgery_fca_plates.radial:build"),
     )

@@ -12,6 +12,7 @@ from collections.abc import Iterator
 
 from vsurgery import hookimpl
 from vsurgery.errors import ModelError
+from vsurgery.lazy import lazy
 from vsurgery.plugins.types import Importer, LigamentSet, LoadCase, Parameter
 
 #: The names that mean the shipped wrist wherever a SOURCE is expected.
@@ -32,20 +33,13 @@ def _needs_wrist_model(name: str):
     return apply
 
 
-def _load_shipped_wrist(source, **options):
-    from vsurgery_wrist.shipped import load_wrist  # trimesh and myo-sim only when used
-
-    options.setdefault("side", WRIST_SOURCES.get(str(source), "right"))
-    return load_wrist(str(source), **options)
-
-
 @hookimpl
 def vsurgery_importers() -> Iterator[Importer]:
     """Yield the shipped wrist (``wrist``, ``wrist-right``, ``wrist-left``)."""
     yield Importer(
         name="wrist",
         description="the shipped wrist: MoBL-ARMS carpals and metacarpals from MyoSuite myo-sim",
-        load=_load_shipped_wrist,
+        load=lazy("vsurgery_wrist.shipped:load_wrist"),
         accepts=lambda source: str(source) in WRIST_SOURCES,
     )
 
@@ -99,12 +93,6 @@ def vsurgery_load_cases() -> Iterator[LoadCase]:
     )
 
 
-def _wrist_ligaments(anatomy):
-    from vsurgery_wrist.ligaments import wrist_ligaments  # numpy and scipy only when used
-
-    return wrist_ligaments(anatomy)
-
-
 @hookimpl
 def vsurgery_ligament_models() -> Iterator[LigamentSet]:
     """Yield the wrist's extrinsic and intrinsic carpal ligaments (`vsurgery_wrist.ligaments`)."""
@@ -112,5 +100,5 @@ def vsurgery_ligament_models() -> Iterator[LigamentSet]:
         name="wrist-carpal",
         description="extrinsic and intrinsic carpal ligaments, 40-150 N/mm, tension-only",
         region="wrist",
-        ligaments=_wrist_ligaments,
+        ligaments=lazy("vsurgery_wrist.ligaments:wrist_ligaments"),
     )

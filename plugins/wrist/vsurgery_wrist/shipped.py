@@ -27,7 +27,7 @@ from vsurgery.anatomy.model import Anatomy, JointSettings, Note
 from vsurgery.cache import cached_arrays, content_key
 from vsurgery.errors import InputError
 from vsurgery.geometry import collision, fields
-from vsurgery_wrist import forearm, myosim, prebuilt
+from vsurgery_wrist import WRIST_SOURCES, forearm, myosim, prebuilt
 from vsurgery_wrist.forearm import ForearmShape
 
 #: Who to credit for the shipped wrist's surfaces.
@@ -88,9 +88,9 @@ def read_carpus() -> tuple[dict[str, trimesh.Trimesh], AnatomicalFrame, list[Not
 
 
 def load_wrist(
-    source: str = "wrist",
+    source: str | Path = "wrist",
     *,
-    side: Side = "right",
+    side: Side | None = None,
     forearm_shape: ForearmShape | None = None,
     joint_settings: JointSettings | None = None,
     **options: Any,
@@ -98,7 +98,8 @@ def load_wrist(
     """Return the shipped wrist as an `Anatomy` (15 bones: distal radius and ulna, the
     eight carpals, mc1..mc5; mm).
 
-    `side` "left" returns the mirror image of the right wrist; `forearm_shape` sizes the
+    `source` is one of `WRIST_SOURCES`; `side` (default: the source's, ``wrist-left`` is
+    the left) "left" returns the mirror image of the right wrist; `forearm_shape` sizes the
     synthesised radius and ulna (joint gaps, shaft length, angles). With the default shape
     and joint settings, the forearm and the joints come prebuilt (`vsurgery_wrist.prebuilt`).
     """
@@ -107,6 +108,7 @@ def load_wrist(
             "the shipped wrist takes the options side, forearm_shape and joint_settings, "
             f"not {sorted(options)}"
         )
+    side = side or WRIST_SOURCES.get(str(source), "right")
     shape = forearm_shape or ForearmShape()
     joint_settings = joint_settings or JointSettings()
     surfaces, frame, log = read_carpus()

@@ -9,21 +9,14 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 
-from vsurgery import hookimpl
+from vsurgery import __version__, hookimpl
+from vsurgery.lazy import lazy
 from vsurgery.plugins.types import Solver
 
 NAME = "embedded"
 
 
-def _solve(model, **options):
-    from vsurgery.solvers.embedded.solver import solve
-
-    return solve(model, **options)
-
-
 def _version() -> str:
-    from vsurgery import __version__
-
     return __version__
 
 
@@ -34,6 +27,6 @@ def vsurgery_solvers() -> Iterator[Solver]:
         name=NAME,
         description="vsurgery's implicit nonlinear solver: quadratic tets and wedges, "
         "neo-Hookean, springs, ties, frictional contact (numpy, scipy, pyamg)",
-        solve=_solve,
+        solve=lazy("vsurgery.solvers.embedded.solver:solve"),
         version=_version,
     )
