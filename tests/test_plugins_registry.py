@@ -7,7 +7,7 @@ import pytest
 from vsurgery.errors import PluginError, UnknownNameError
 from vsurgery.plugins.manager import get_plugin_manager
 from vsurgery.plugins.registry import Registry
-from vsurgery.plugins.types import ImplantFamily, MaterialModel
+from vsurgery.plugins.types import ImplantFamily, Importer, MaterialModel
 
 PLATES = """
 from vsurgery import hookimpl
@@ -139,3 +139,88 @@ def test_unknown_name_without_a_close_match_still_reads_as_a_sentence(registry):
     assert str(caught.value).startswith(
         "unknown material model 'unobtainium-foam'; known material models: "
     )
+
+
+WRAPPER = """
+from vsurgery import hookimpl
+from vsurgery.plugins.types import ImplantFamily
+
+@hookimpl(wrapper=True)
+def vsurgery_implants():
+    results = yield
+    kept = [[f for f in yielded if f.name != "radial-offset"] for yielded in results]
+    made = ImplantFamily(name="wrapped-plate", description="made by a wrapper",
+                         build=lambda construct, placement: None)
+    return [*kept, [made]]
+"""
+
+
+def test_the_hook_is_called_through_pluggy_so_a_wrapper_shapes_it(make_distribution):
+    make_distribution("plate-filter", "2.0", {"filter": "filter_mod"}, {"filter_mod": WRAPPER})
+    registry = Registry(get_plugin_manager(autoload=True))
+    entries = registry.entries(ImplantFamily)
+    assert "radial-offset" not in entries
+    # Each descriptor still knows its plugin: the implementation's, or the wrapper's.
+    assert entries["dorsal-spider"].plugin == "fca-plates"
+    assert entries["dorsal-spider"].distribution.name == "vsurgery-fca-plates"
+    assert entries["wrapped-plate"].plugin == "filter"
+    assert str(entries["wrapped-plate"].distribution) == "plate-filter 2.0"
+
+
+def test_an_old_style_wrapper_that_adds_a_descriptor_is_named(make_distribution):
+    make_distribution(
+        "old-wrapper",
+        "1.0",
+        {"old": "old_mod"},
+        {
+            "old_mod": """
+        from vsurgery import hookimpl
+        from vsurgery.plugins.types import ImplantFamily
+
+        @hookimpl(hookwrapper=True)
+        def vsurgery_implants():
+            outcome = yield
+            made = ImplantFamily(name="old-plate", description="?", build=lambda c, p: None)
+            outcome.force_result([*outcome.get_result(), [made]])
+        """
+        },
+    )
+    registry = Registry(get_plugin_manager(autoload=True))
+    with pytest.raises(PluginError, match=r"hook wrapper of vsurgery_implants \('old'\)"):
+        registry.names(ImplantFamily)
+
+
+IMPORTER = """
+from vsurgery import hookimpl
+from vsurgery.plugins.types import Importer
+
+@hookimpl({order})
+def vsurgery_importers():
+    yield Importer(name="{name}", description="takes anything", load=lambda source: source,
+                   accepts=lambda source: True)
+"""
+
+
+@pytest.mark.parametrize(
+    ("order", "folder_goes_to"),
+    [("", "any-source"), ("trylast=True", "surface-folder")],
+)
+def test_importers_are_asked_in_pluggy_order(make_distribution, tmp_path, order, folder_goes_to):
+    # Plugins registered later are called first (the installed importer before the
+    # built-ins) unless they ask to come last.
+    from vsurgery.anatomy.load import find_importer
+
+    make_distribution(
+        "any-source",
+        "1.0",
+        {"any": "any_mod"},
+        {"any_mod": IMPORTER.format(order=order, name="any-source")},
+    )
+    registry = Registry(get_plugin_manager(autoload=True))
+    (tmp_path / "lunate.stl").write_text("solid x\nendsolid x\n")
+    assert find_importer(tmp_path, registry).name == folder_goes_to
+    assert find_importer("hand.xyz", registry).name == "any-source"
+    names = [d.name for d in registry.descriptors(Importer)]
+    first = names.index("any-source") < names.index("surface-folder")
+    assert first is not bool(order)
+    assert registry.names(Importer) == sorted(names)

@@ -2,18 +2,22 @@
 
 from __future__ import annotations
 
+import dataclasses
+import inspect
+
 import pytest
 
 from vsurgery.errors import InputError
-from vsurgery.plugins.types import LoadCase, Parameter
+from vsurgery.plugins import types
+from vsurgery.plugins.types import HOOK_TYPES, LoadCase, Parameter
 
 CASE = LoadCase(
     name="pinch",
     description="key pinch",
     parameters=(
         Parameter(name="force", default=50.0, unit="N", minimum=0.0, maximum=500.0),
-        Parameter(name="side", default="right", choices=("left", "right")),
-        Parameter(name="mirror", default=False),
+        Parameter(name="side", type=str, default="right", choices=("left", "right")),
+        Parameter(name="mirror", type=bool, default=False),
     ),
     apply=lambda model, anatomy, **parameters: model,
 )
@@ -47,3 +51,83 @@ def test_bad_values_name_the_parameter_and_the_bound(values, message):
 def test_names_must_be_lower_case_words(name):
     with pytest.raises(ValueError, match="lower-case words"):
         LoadCase(name=name, description="", apply=lambda model, anatomy: model)
+
+
+STEP = LoadCase(
+    name="typed",
+    description="one parameter of each type",
+    parameters=(
+        Parameter(name="bone", type=str, required=True),
+        Parameter(name="layers", type=int, default=2, minimum=1),
+        Parameter(name="point", type=list, unit="mm"),
+        Parameter(name="table", type=dict),
+        Parameter(name="fraction", minimum=0.0, maximum=1.0),
+    ),
+    apply=lambda model, anatomy, **parameters: model,
+)
+
+
+def test_a_required_parameter_must_be_given_and_optional_ones_may_be_absent():
+    with pytest.raises(InputError, match="typed: parameter 'bone' is required"):
+        STEP.resolve({"layers": 3})
+    with pytest.raises(InputError, match="'bone' is required"):
+        STEP.resolve({"bone": None})  # None is not a value
+    assert STEP.resolve({"bone": "lunate", "point": None}) == {
+        "bone": "lunate",
+        "layers": 2,
+        "point": None,
+        "table": None,
+        "fraction": None,
+    }
+
+
+@pytest.mark.parametrize(
+    ("values", "message"),
+    [
+        ({"bone": 3}, r"'bone' is 3; expected text"),
+        ({"layers": 2.5}, r"'layers' is 2.5; expected a whole number"),
+        ({"layers": 0}, r"'layers' = 0 - is below 1"),
+        ({"point": "origin"}, r"'point' is 'origin'; expected a list"),
+        ({"table": [1]}, r"'table' is \[1\]; expected a table"),
+        ({"fraction": True}, r"'fraction' is True; expected a number"),
+    ],
+)
+def test_every_declared_type_is_checked(values, message):
+    with pytest.raises(InputError, match=message):
+        STEP.resolve({"bone": "lunate"} | values)
+
+
+def test_values_of_every_type_pass_as_given():
+    values = {"bone": "lunate", "layers": 3, "point": (1, 2, 3), "table": {"a": 1}, "fraction": 1}
+    assert STEP.resolve(values) == values
+
+
+@pytest.mark.parametrize(
+    ("declare", "message"),
+    [
+        (lambda: Parameter(name="side", default="right"), r"the default of .*expected a number"),
+        (lambda: Parameter(name="n", type=int, default=5, maximum=4), "is above 4"),
+        (lambda: Parameter(name="bone", type=str, required=True, default="x"), "no default"),
+        (lambda: Parameter(name="side", choices=("left", "right")), "choices need type=str"),
+        (lambda: Parameter(name="bone", type=str, minimum=0.0), "bounds need type=float"),
+        (lambda: Parameter(name="p", type=tuple), "type <class 'tuple'> is not one of"),
+    ],
+)
+def test_a_declaration_that_contradicts_itself_is_refused_where_it_is_made(declare, message):
+    with pytest.raises(ValueError, match=message):
+        declare()
+
+
+@pytest.mark.parametrize("hook", sorted(HOOK_TYPES))
+def test_every_callable_of_a_descriptor_has_a_protocol(hook):
+    # The callables are the fields kept out of repr; each is typed with a Protocol of this
+    # module whose __call__ states the signature and the return type.
+    kind = HOOK_TYPES[hook]
+    callables = [f for f in dataclasses.fields(kind) if not f.repr]
+    assert callables, f"{kind.__name__} carries no callable"
+    for f in callables:
+        protocol = getattr(types, f.type.split(" | ")[0])
+        assert getattr(protocol, "_is_protocol", False), f"{kind.__name__}.{f.name}: {f.type}"
+        signature = inspect.signature(protocol.__call__)
+        assert signature.return_annotation is not inspect.Signature.empty
+        assert inspect.getdoc(protocol), f"{protocol.__name__} says what it does"

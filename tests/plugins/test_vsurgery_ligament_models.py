@@ -1,16 +1,17 @@
-"""The `vsurgery_ligament_models` hook: constitutive models and ligament sets."""
+"""The `vsurgery_ligament_models` hook: ligament constitutive laws."""
 
 import numpy as np
 import pytest
 
-from vsurgery.plugins.types import LigamentModel, LigamentSet
+from vsurgery.errors import PluginError
+from vsurgery.plugins.types import LigamentModel
 
 
-def test_a_third_party_model_and_set_from_one_hook(registry_with):
+def test_a_third_party_model(registry_with):
     registry = registry_with("""
         import numpy as np
         from vsurgery import hookimpl
-        from vsurgery.plugins.types import LigamentModel, LigamentSet, Parameter
+        from vsurgery.plugins.types import LigamentModel, Parameter
 
         @hookimpl
         def vsurgery_ligament_models():
@@ -18,15 +19,27 @@ def test_a_third_party_model_and_set_from_one_hook(registry_with):
                                 parameters=(Parameter(name="stiffness", default=100.0,
                                                       unit="N/mm", minimum=0.0),),
                                 force=lambda s, stiffness: stiffness * np.maximum(s, 0.0))
-            yield LigamentSet(name="acme-knee", description="knee ligaments", region="knee",
-                              ligaments=lambda anatomy: [])
         """)
     model = registry.ligament_model("acme-linear")
     force = model.force(np.array([-0.5, 0.0, 0.2]), **model.resolve())
     np.testing.assert_allclose(force, [0.0, 0.0, 20.0])
-    assert registry.ligament_set("acme-knee").region == "knee"
-    assert "acme-linear" in registry.names(LigamentModel)
-    assert "acme-linear" not in registry.names(LigamentSet)
+    assert {"acme-linear", "tension-only-linear", "tension-only-toe"} <= set(
+        registry.names(LigamentModel)
+    )
+
+
+def test_a_ligament_set_from_the_models_hook_is_refused_by_name(registry_with):
+    # One hook a kind: sets come from vsurgery_ligament_sets.
+    registry = registry_with("""
+        from vsurgery import hookimpl
+        from vsurgery.plugins.types import LigamentSet
+
+        @hookimpl
+        def vsurgery_ligament_models():
+            yield LigamentSet(name="acme-knee", description="knee", ligaments=lambda a: [])
+        """)
+    with pytest.raises(PluginError, match=r"yielded LigamentSet from vsurgery_ligament_models"):
+        registry.names(LigamentModel)
 
 
 def test_the_built_in_laws_are_tension_only():
@@ -40,28 +53,3 @@ def test_the_built_in_laws_are_tension_only():
     h = 1e-6
     left = (tension_only_toe(0.6, 100.0, 0.6) - tension_only_toe(0.6 - h, 100.0, 0.6)) / h
     assert left == pytest.approx(100.0, rel=1e-4)
-
-
-def test_the_wrist_ligament_set_on_the_shipped_wrist(installed_registry, shipped_wrist):
-    from vsurgery.geometry.collision import closest_points
-
-    ligaments = installed_registry.ligament_set("wrist-carpal").ligaments(shipped_wrist)
-    assert len(ligaments) == 22
-    by_name = {lig.abbreviation: lig for lig in ligaments}
-    assert by_name["RSC"].bones == ("radius", "capitate")
-    assert by_name["LRL"].bones == ("radius", "lunate")
-    for lig in ligaments:
-        assert 40.0 <= lig.stiffness <= 150.0 and lig.model == "tension-only-linear"
-        assert lig.slack_length == pytest.approx(lig.length())
-        for insertion in lig.insertions:
-            # The insertion areas lie on their bone's surface.
-            surface = shipped_wrist.bone(insertion.bone).mesh
-            assert len(insertion.points) >= 5
-            assert closest_points(surface, insertion.points).distance.max() < 1e-9
-    # The palmar ligaments insert on the palmar side, the dorsal ones dorsally.
-    frame = shipped_wrist.frame
-    for abbreviation, side in (("LRL", frame.palmar), ("DRC", frame.dorsal)):
-        lig = by_name[abbreviation]
-        for insertion in lig.insertions:
-            centroid = shipped_wrist.bone(insertion.bone).landmarks.centroid
-            assert (insertion.centre - centroid) @ side > 0

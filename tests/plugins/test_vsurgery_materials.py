@@ -45,7 +45,7 @@ def test_a_third_party_material(registry_with):
         @hookimpl
         def vsurgery_materials():
             yield MaterialModel(name="mooney-rivlin", description="two-term rubber",
-                           parameters=(Parameter(name="C10", default=None, unit="MPa"),
-                                       Parameter(name="C01", default=None, unit="MPa")))
+                           parameters=(Parameter(name="C10", required=True, unit="MPa"),
+                                       Parameter(name="C01", required=True, unit="MPa")))
         """)
     assert [p.unit for p in registry.material_model("mooney-rivlin").parameters] == ["MPa", "MPa"]

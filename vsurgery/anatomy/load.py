@@ -2,7 +2,9 @@
 
 ``load_anatomy("wrist")`` gives the shipped wrist, ``load_anatomy("scans/patient7/")`` a
 folder of surface files, ``load_anatomy("hand.nii.gz", labels={...})`` a label map: the
-first importer (by name) whose `accepts` says yes reads it, or `importer=` names one.
+first importer whose `accepts` says yes reads it, or `importer=` names one. Importers are
+asked in the order of the hook call (plugins registered later first, so an installed
+importer is asked before the built-in ones; ``tryfirst``/``trylast`` move one).
 """
 
 from __future__ import annotations
@@ -20,8 +22,7 @@ def find_importer(source: str | Path, registry: Registry, importer: str | None =
     """Return the importer called `importer`, or the first that accepts `source`."""
     if importer is not None:
         return registry.importer(importer)
-    for name in registry.names(Importer):
-        candidate = registry.importer(name)
+    for candidate in registry.descriptors(Importer):
         if candidate.accepts(str(source)):
             return candidate
     raise InputError(

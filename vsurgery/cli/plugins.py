@@ -59,10 +59,8 @@ def run(args: argparse.Namespace) -> int:
             print("  (none installed)")
         width = max((len(r["name"]) for r in hook_rows), default=0)
         for r in hook_rows:
-            kind = f"[{r['kind']}] " if len(HOOK_TYPES[hook]) > 1 else ""
             print(
-                f"  {r['name']:<{width}}  {kind}{r['description']}"
-                f"  ({r['distribution']} {r['version']})"
+                f"  {r['name']:<{width}}  {r['description']}  ({r['distribution']} {r['version']})"
             )
     for f in failures:
         print(

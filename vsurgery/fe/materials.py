@@ -59,11 +59,11 @@ def vsurgery_materials() -> Iterator[MaterialModel]:
         description="isotropic Hooke's law, small strain",
         parameters=(
             Parameter(
-                name="E", default=None, unit="MPa", minimum=0.0, description="Young's modulus"
+                name="E", required=True, unit="MPa", minimum=0.0, description="Young's modulus"
             ),
             Parameter(
                 name="nu",
-                default=None,
+                required=True,
                 unit="-",
                 minimum=-1.0,
                 maximum=0.5,
@@ -78,14 +78,14 @@ def vsurgery_materials() -> Iterator[MaterialModel]:
         parameters=(
             Parameter(
                 name="C10",
-                default=None,
+                required=True,
                 unit="MPa",
                 minimum=0.0,
                 description="half the initial shear modulus",
             ),
             Parameter(
                 name="D1",
-                default=None,
+                required=True,
                 unit="1/MPa",
                 minimum=0.0,
                 description="twice the inverse of the initial bulk modulus",

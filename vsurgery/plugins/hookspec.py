@@ -8,10 +8,12 @@ through the entry-point group ``vsurgery``::
     [project.entry-points.vsurgery]
     my-plates = "my_plates"
 
-Registration hooks take no arguments and yield descriptors (`vsurgery.plugins.types`). They
-are called once per registry, when the pipeline first asks for a name of that kind; they
-must be cheap and must not read files or import heavy modules at the top of the plugin (do
-that inside the descriptor's callables).
+Registration hooks take no arguments and yield descriptors (`vsurgery.plugins.types`), one
+descriptor type a hook. The registry calls each through pluggy (``pm.hook.<name>()``) once,
+when the pipeline first asks for a name of that kind, so hook wrappers and ``tryfirst`` /
+``trylast`` apply. They must be cheap and must not read files or import heavy modules at the
+top of the plugin: hand the descriptor a `vsurgery.lazy.lazy` callable instead, which
+imports its module on first use.
 """
 
 from __future__ import annotations
@@ -73,13 +75,13 @@ def vsurgery_implants() -> Iterable[ImplantFamily]:
 
 
 @hookspec
-def vsurgery_ligament_models() -> Iterable[LigamentModel | LigamentSet]:
-    """Yield ligament constitutive models and ligament sets.
+def vsurgery_ligament_models() -> Iterable[LigamentModel]:
+    """Yield the ligament constitutive models (force against elongation) this plugin provides.
 
-    Called when the FE model of a construct adds its ligaments. A `LigamentModel` gives the
-    force of one spring from its stretch (tension-only linear, with a toe region, ...); a
-    `LigamentSet` places the ligaments of a region on an anatomy (the wrist's extrinsic and
-    intrinsic carpal ligaments).
+    Called when the FE model of a construct turns its ligaments into springs: each
+    ligament names its model (`vsurgery.surgery.ligaments.Ligament.model`). A
+    `LigamentModel` gives the force of one spring from its stretch (tension-only linear,
+    with a toe region, ...).
 
     Example::
 
@@ -89,6 +91,24 @@ def vsurgery_ligament_models() -> Iterable[LigamentModel | LigamentSet]:
                                 parameters=(Parameter(name="stiffness", default=100.0,
                                                       unit="N/mm", minimum=0.0),),
                                 force=lambda s, stiffness: stiffness * np.maximum(s, 0))
+    """
+
+
+@hookspec
+def vsurgery_ligament_sets() -> Iterable[LigamentSet]:
+    """Yield the ligament sets (the ligaments of a region) this plugin provides.
+
+    Called when a plan attaches its ligaments before the first step (the plan's
+    ``ligaments = NAME``). A `LigamentSet` places the ligaments of a region on an anatomy:
+    insertion areas on both bones, stiffness, and the name of each one's `LigamentModel`.
+
+    Example::
+
+        @vsurgery.hookimpl
+        def vsurgery_ligament_sets():
+            yield LigamentSet(name="wrist-carpal", description="carpal ligaments",
+                              region="wrist",
+                              ligaments=lazy("vsurgery_wrist.ligaments:wrist_ligaments"))
     """
 
 
@@ -120,10 +140,11 @@ def vsurgery_materials() -> Iterable[MaterialModel]:
         @vsurgery.hookimpl
         def vsurgery_materials():
             yield MaterialModel(name="linear-elastic", description="isotropic Hooke's law",
-                           parameters=(Parameter(name="E", default=None, unit="MPa",
-                                                 minimum=0.0),
-                                       Parameter(name="nu", default=None, unit="-",
-                                                 minimum=-1.0, maximum=0.5)))
+                                parameters=(Parameter(name="E", required=True, unit="MPa",
+                                                      minimum=0.0),
+                                            Parameter(name="nu", required=True,
+                                                      minimum=-1.0, maximum=0.5)),
+                                check=check_linear_elastic)
     """
 
 
@@ -139,8 +160,8 @@ def vsurgery_steps() -> Iterable[SurgicalStep]:
         @vsurgery.hookimpl
         def vsurgery_steps():
             yield SurgicalStep(name="excise", description="remove a bone",
-                               parameters=(Parameter(name="bone", default=None,
-                                                     unit="-"),),
+                               parameters=(Parameter(name="bone", type=str,
+                                                     required=True),),
                                apply=excise)
     """
 

@@ -10,6 +10,15 @@ argument, the ``VSURGERY_BLOCK_PLUGINS`` variable (names separated by commas) or
 A plugin that fails to import does not stop the others: it is recorded in
 `PluginManager.failures` with the reason, reported by ``vsurgery plugins``, and named in
 the error when something it would have provided is asked for.
+
+The registration hooks are called through pluggy (``pm.hook.<name>()``), so that hook
+wrappers and ``tryfirst``/``trylast`` apply; inside that call the manager lists what each
+implementation yields, checks its type, names the plugin when it raises, and remembers which
+plugin yielded each descriptor (`PluginManager.plugin_that_yielded`). It does so by handing
+pluggy's executor (`_hookexec`, the one method through which every hook call of a manager
+goes) each implementation wrapped. The alternatives did less: a hook-call monitor sees the
+implementations and the final result but not which result came from which, and calling the
+implementations one by one through a subset hook caller runs every wrapper once per plugin.
 """
 
 from __future__ import annotations
@@ -17,13 +26,15 @@ from __future__ import annotations
 import importlib
 import logging
 import os
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from importlib import metadata
 
 import pluggy
 
+from vsurgery.errors import PluginError
 from vsurgery.plugins import hookspec
+from vsurgery.plugins.types import HOOK_TYPES
 
 log = logging.getLogger(__name__)
 
@@ -73,10 +84,79 @@ class PluginManager(pluggy.PluginManager):
         super().__init__(hookspec.PROJECT)
         self.distributions: dict[str, Distribution] = {}
         self.failures: list[PluginFailure] = []
+        # id of each descriptor yielded -> (the descriptor, kept alive so that its id is not
+        # reused, and the name of the plugin that yielded it)
+        self._yielded_by: dict[int, tuple[object, str]] = {}
 
     def distribution_of(self, plugin_name: str) -> Distribution:
         """Return the distribution that registered `plugin_name` (vsurgery for built-ins)."""
         return self.distributions.get(plugin_name, _core_distribution())
+
+    def plugin_that_yielded(self, descriptor: object) -> str | None:
+        """Return the name of the plugin whose hook implementation yielded `descriptor`, or
+        whose hook wrapper put it in the hook's result; None when neither did (an old-style
+        ``hookwrapper`` made it)."""
+        record = self._yielded_by.get(id(descriptor))
+        return record[1] if record is not None and record[0] is descriptor else None
+
+    def _hookexec(
+        self,
+        hook_name: str,
+        methods: Sequence[pluggy.HookImpl],
+        kwargs: Mapping[str, object],
+        firstresult: bool,
+    ) -> object:
+        if hook_name in HOOK_TYPES:
+            methods = [
+                m
+                if m.hookwrapper
+                else self._claiming(m)
+                if m.wrapper
+                else self._listing(hook_name, m)
+                for m in methods
+            ]
+        return super()._hookexec(hook_name, methods, kwargs, firstresult)
+
+    def _remember(self, descriptor: object, plugin: str) -> None:
+        self._yielded_by[id(descriptor)] = (descriptor, plugin)
+
+    def _listing(self, hook: str, impl: pluggy.HookImpl) -> pluggy.HookImpl:
+        """Return `impl` made to return the list of what it yields, each descriptor checked
+        and remembered as its plugin's; a failure names the plugin and its distribution."""
+        kind = HOOK_TYPES[hook]
+        where = f"plugin {impl.plugin_name!r} ({self.distribution_of(impl.plugin_name)})"
+
+        def listed() -> list[object]:
+            try:
+                yielded = list(impl.function() or ())
+            except Exception as exc:  # a plugin's bug: say whose
+                raise PluginError(
+                    f"{where} failed in {hook}: {type(exc).__name__}: {exc}"
+                ) from exc
+            for descriptor in yielded:
+                if not isinstance(descriptor, kind):
+                    raise PluginError(
+                        f"{where} yielded {type(descriptor).__name__} from {hook}; "
+                        f"expected {kind.__name__}"
+                    )
+                self._remember(descriptor, impl.plugin_name)
+            return yielded
+
+        return pluggy.HookImpl(impl.plugin, impl.plugin_name, listed, impl.opts)
+
+    def _claiming(self, impl: pluggy.HookImpl) -> pluggy.HookImpl:
+        """Return the hook wrapper `impl` made to claim, for its plugin, the descriptors it
+        puts into the result that no implementation yielded."""
+
+        def wrapper():  # a generator, as pluggy drives a wrapper
+            result = yield from impl.function()
+            for yielded in result if isinstance(result, list) else ():
+                for descriptor in yielded if isinstance(yielded, list | tuple) else ():
+                    if self.plugin_that_yielded(descriptor) is None:
+                        self._remember(descriptor, impl.plugin_name)
+            return result
+
+        return pluggy.HookImpl(impl.plugin, impl.plugin_name, wrapper, impl.opts)
 
     def load_entrypoints(self, group: str = ENTRY_POINT_GROUP) -> None:
         """Register every entry point of `group` that is not blocked or already present.

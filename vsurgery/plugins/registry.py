@@ -1,9 +1,15 @@
 """Look up plugin descriptors by name: ``registry.implant("dorsal-spider")``.
 
-The registry calls each registration hook once, on first use, plugin by plugin, so that it
-knows which plugin and distribution yielded each descriptor. Two descriptors of one kind with
-one name are an error naming both distributions; an unknown name is an error listing the
-known names, closest match first, and the plugins that failed to import.
+The registry calls each registration hook once, on first use, through pluggy
+(``pm.hook.<name>()``: hook wrappers and ``tryfirst``/``trylast`` apply), and keeps the
+descriptors in the order the call returned them (`Registry.descriptors`), each with the
+plugin and distribution that yielded it (`PluginManager.plugin_that_yielded`; a descriptor
+a hook wrapper made is its wrapper's). Two descriptors of one kind with one name are an
+error naming both distributions; an unknown name is an error listing the known names,
+closest match first, and the plugins that failed to import.
+
+Make one registry where the work starts (the CLI makes it from its ``--block`` options) and
+pass it down: every function that looks a plugin up takes it as an argument.
 """
 
 from __future__ import annotations
@@ -110,46 +116,49 @@ class Registry:
         """Return the names of every descriptor of `kind`, sorted."""
         return sorted(self.entries(kind))
 
+    def descriptors(self, kind: type[D]) -> list[D]:
+        """Return every descriptor of `kind` in the order the hook call returned them:
+        pluggy's call order (plugins registered later first, ``tryfirst``/``trylast``
+        respected), as a hook wrapper left it."""
+        return [entry.descriptor for entry in self.entries(kind).values()]  # type: ignore[misc]
+
     def entries(self, kind: type[Descriptor]) -> dict[str, Entry]:
-        """Return every descriptor of `kind` with its origin, keyed by name."""
+        """Return every descriptor of `kind` with its origin, keyed by name, in hook order."""
         if kind not in self._entries:
-            hook = _hook_of(kind)
-            for found_kind, entries in self._collect(hook).items():
-                self._entries[found_kind] = entries
+            self._entries[kind] = self._collect(kind)
         return self._entries[kind]
 
-    def _collect(self, hook: str) -> dict[type[Descriptor], dict[str, Entry]]:
-        kinds = HOOK_TYPES[hook]
-        found: dict[type[Descriptor], dict[str, Entry]] = {kind: {} for kind in kinds}
+    def _collect(self, kind: type[Descriptor]) -> dict[str, Entry]:
+        hook = _hook_of(kind)
         caller = getattr(self.manager.hook, hook)
-        # pluggy lists implementations last-registered first; built-ins come first here.
-        for impl in reversed(caller.get_hookimpls()):
-            origin = self.manager.distribution_of(impl.plugin_name)
-            where = f"plugin {impl.plugin_name!r} ({origin})"
-            try:
-                yielded = list(impl.function() or ())
-            except Exception as exc:  # a plugin's bug: say whose
+        wrappers = ", ".join(
+            repr(i.plugin_name) for i in caller.get_hookimpls() if i.wrapper or i.hookwrapper
+        )
+        entries: dict[str, Entry] = {}
+        for yielded in caller():
+            if not isinstance(yielded, list | tuple):  # only a wrapper can get this wrong
                 raise PluginError(
-                    f"{where} failed in {hook}: {type(exc).__name__}: {exc}"
-                ) from exc
+                    f"a hook wrapper of {hook} ({wrappers}) returned {type(yielded).__name__} "
+                    "among the results, where each implementation's list of descriptors belongs"
+                )
             for descriptor in yielded:
-                if not isinstance(descriptor, kinds):
-                    expected = " or ".join(k.__name__ for k in kinds)
+                plugin = self.manager.plugin_that_yielded(descriptor)
+                if plugin is None or not isinstance(descriptor, kind):
                     raise PluginError(
-                        f"{where} yielded {type(descriptor).__name__} from {hook}; "
-                        f"expected {expected}"
+                        f"a hook wrapper of {hook} ({wrappers}) put {descriptor!r} into the "
+                        f"results: expected a {kind.__name__}, added by a new-style wrapper "
+                        "(@hookimpl(wrapper=True)) so that its plugin is known"
                     )
-                entries = found[type(descriptor)]
+                origin = self.manager.distribution_of(plugin)
                 if descriptor.name in entries:
                     first = entries[descriptor.name]
                     raise PluginError(
-                        f"two plugins provide the {KIND_NAMES[type(descriptor)]} "
-                        f"{descriptor.name!r}: {first.plugin!r} ({first.distribution}) and "
-                        f"{impl.plugin_name!r} ({origin}); uninstall or block one "
-                        f"(--block NAME or VSURGERY_BLOCK_PLUGINS)"
+                        f"two plugins provide the {KIND_NAMES[kind]} {descriptor.name!r}: "
+                        f"{first.plugin!r} ({first.distribution}) and {plugin!r} ({origin}); "
+                        "uninstall or block one (--block NAME or VSURGERY_BLOCK_PLUGINS)"
                     )
-                entries[descriptor.name] = Entry(descriptor, impl.plugin_name, origin)
-        return {kind: dict(sorted(entries.items())) for kind, entries in found.items()}
+                entries[descriptor.name] = Entry(descriptor, plugin, origin)
+        return entries
 
     def _unknown_message(self, kind: type[Descriptor], name: str, known: list[str]) -> str:
         what = KIND_NAMES[kind]
@@ -170,8 +179,8 @@ class Registry:
 
 
 def _hook_of(kind: type[Descriptor]) -> str:
-    for hook, kinds in HOOK_TYPES.items():
-        if kind in kinds:
+    for hook, yields in HOOK_TYPES.items():
+        if yields is kind:
             return hook
     raise TypeError(f"{kind.__name__} is not a plugin descriptor type")
 
@@ -179,7 +188,7 @@ def _hook_of(kind: type[Descriptor]) -> str:
 def iter_all(registry: Registry) -> Iterable[tuple[str, type[Descriptor], Entry]]:
     """Yield (hook, kind, entry) for every descriptor, hook by hook as `HOOK_TYPES` orders
     them, names sorted within a kind."""
-    for hook, kinds in HOOK_TYPES.items():
-        for kind in kinds:
-            for entry in registry.entries(kind).values():
-                yield hook, kind, entry
+    for hook, kind in HOOK_TYPES.items():
+        entries = registry.entries(kind)
+        for name in sorted(entries):
+            yield hook, kind, entries[name]

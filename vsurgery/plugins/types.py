@@ -13,30 +13,80 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 from vsurgery.errors import InputError
 
+if TYPE_CHECKING:  # the types the callables take and return, never imported at run time
+    from pathlib import Path
+
+    import numpy as np
+
+    from vsurgery.anatomy.model import Anatomy
+    from vsurgery.fe.model import FEModel
+    from vsurgery.solvers.solution import Solution
+    from vsurgery.surgery.construct import Construct
+    from vsurgery.surgery.implant import Implant, Placement
+    from vsurgery.surgery.ligaments import Ligament
+
 _NAME = re.compile(r"^[a-z][a-z0-9]*(?:[-_.][a-z0-9]+)*$")
+
+#: The types a `Parameter` can declare, with what a plan file must write for each.
+PARAMETER_TYPES: dict[type, str] = {
+    float: "a number",
+    int: "a whole number",
+    bool: "true or false",
+    str: "text",
+    list: "a list",
+    dict: "a table",
+}
 
 
 @dataclass(frozen=True, kw_only=True)
 class Parameter:
-    """A named, typed, bounded parameter of a plugin (an implant, load case or material).
+    """A named, typed, bounded parameter of a plugin (an implant, step, load case, ...).
 
-    `unit` is written as in the docs (``mm``, ``N``, ``MPa``, ``deg``, ``1/MPa``, ``-`` for
-    dimensionless); `minimum` and `maximum` are inclusive bounds, None where unbounded.
+    type : what the value must be, one of `PARAMETER_TYPES` (``float`` takes whole numbers
+        too); `choices` only with ``str``, `minimum` and `maximum` only with numbers
+    required : the user must give it; a required parameter has no `default`
+    default : the value when the user gives none; None (and no `required`) means the
+        parameter is optional and absent unless given
+    unit : written as in the docs (``mm``, ``N``, ``MPa``, ``deg``, ``1/MPa``, ``-`` for
+        dimensionless); `minimum` and `maximum` are inclusive bounds, None where unbounded
+
+    A declaration that contradicts itself (a default of the wrong type or out of bounds, a
+    required parameter with a default) is a ValueError where the plugin declares it.
     """
 
     name: str
-    default: float | int | str | bool | None
+    type: type = float
+    required: bool = False
+    default: Any = None
     unit: str = "-"
     description: str = ""
     minimum: float | None = None
     maximum: float | None = None
     choices: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        where = f"parameter {self.name!r}"
+        if self.type not in PARAMETER_TYPES:
+            known = ", ".join(t.__name__ for t in PARAMETER_TYPES)
+            raise ValueError(f"{where}: type {self.type!r} is not one of {known}")
+        if self.choices and self.type is not str:
+            raise ValueError(f"{where}: choices need type=str")
+        bounded = self.minimum is not None or self.maximum is not None
+        if bounded and self.type not in (float, int):
+            raise ValueError(f"{where}: bounds need type=float or int")
+        if self.required and self.default is not None:
+            raise ValueError(f"{where}: a required parameter has no default")
+        if self.default is not None:
+            try:
+                self.check(self.default, "its declaration")
+            except InputError as exc:
+                raise ValueError(f"the default of {exc}") from None
 
     def check(self, value: Any, owner: str) -> Any:
         """Return `value` if it is valid for this parameter, else raise `InputError`.
@@ -44,24 +94,34 @@ class Parameter:
         `owner` names the plugin the parameter belongs to, for the message.
         """
         where = f"{owner}: parameter {self.name!r}"
-        if self.choices:
-            if value not in self.choices:
-                raise InputError(f"{where} is {value!r}; expected one of {list(self.choices)}")
-            return value
-        if isinstance(self.default, bool):
-            if not isinstance(value, bool):
-                raise InputError(f"{where} is {value!r}; expected true or false")
-            return value
-        if isinstance(self.default, int | float) or self.minimum is not None:
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                raise InputError(f"{where} is {value!r}; expected a number in {self.unit}")
+        if self.type in (float, int):
+            numbers = int if self.type is int else int | float
+            if isinstance(value, bool) or not isinstance(value, numbers):
+                raise InputError(
+                    f"{where} is {value!r}; expected {PARAMETER_TYPES[self.type]} in {self.unit}"
+                )
             if not math.isfinite(value):
                 raise InputError(f"{where} is {value!r}; expected a finite number")
             if self.minimum is not None and value < self.minimum:
                 raise InputError(f"{where} = {value} {self.unit} is below {self.minimum}")
             if self.maximum is not None and value > self.maximum:
                 raise InputError(f"{where} = {value} {self.unit} is above {self.maximum}")
+            return value
+        if self.choices:
+            if value not in self.choices:
+                raise InputError(f"{where} is {value!r}; expected one of {list(self.choices)}")
+            return value
+        if not _is_a(value, self.type):
+            raise InputError(f"{where} is {value!r}; expected {PARAMETER_TYPES[self.type]}")
         return value
+
+
+def _is_a(value: Any, kind: type) -> bool:
+    if kind is list:  # a plan's list, or a sequence or array given in Python
+        return isinstance(value, list | tuple) or hasattr(value, "__array__")
+    if kind is dict:
+        return isinstance(value, Mapping)
+    return isinstance(value, kind)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -86,7 +146,8 @@ class Parametrised(Descriptor):
 
     def resolve(self, values: Mapping[str, Any] | None = None) -> dict[str, Any]:
         """Return every parameter's value: `values` checked against the declarations,
-        defaults for the rest. An unknown key is an `InputError` naming the known ones."""
+        defaults for the rest (a value None counts as not given). An unknown key or a missing
+        required parameter is an `InputError` naming it."""
         values = dict(values or {})
         known = {p.name: p for p in self.parameters}
         unknown = sorted(set(values) - set(known))
@@ -94,12 +155,120 @@ class Parametrised(Descriptor):
             raise InputError(
                 f"{self.name}: unknown parameter(s) {unknown}; known: {sorted(known)}"
             )
-        return {
-            p.name: p.check(values[p.name], self.name) if p.name in values else p.default
-            for p in self.parameters
-        }
+        resolved = {}
+        for p in self.parameters:
+            value = values.get(p.name)
+            if value is not None:
+                resolved[p.name] = p.check(value, self.name)
+            elif p.required:
+                what = f": {p.description}" if p.description else ""
+                raise InputError(f"{self.name}: parameter {p.name!r} is required{what}")
+            else:
+                resolved[p.name] = p.default
+        return resolved
 
 
+# -- what each descriptor's callables take and return -------------------------------------
+class LoadAnatomy(Protocol):
+    """Read `source` (a path, or a shipped name such as ``wrist``) into an `Anatomy`, with
+    the importer's own `options` (``units``, ``side``, ``labels``, ...)."""
+
+    def __call__(self, source: str | Path, /, **options: Any) -> Anatomy: ...
+
+
+class AcceptsSource(Protocol):
+    """Say whether the importer reads `source`, cheaply (by its name or suffix)."""
+
+    def __call__(self, source: str, /) -> bool: ...
+
+
+class PlaceImplant(Protocol):
+    """Propose the family's default placement on `construct`."""
+
+    def __call__(self, construct: Construct, /, **parameters: Any) -> Placement: ...
+
+
+class BuildImplant(Protocol):
+    """Build the plate, screws and reamers at `placement` on `construct`."""
+
+    def __call__(
+        self, construct: Construct, placement: Placement, /, **parameters: Any
+    ) -> Implant: ...
+
+
+class LigamentForce(Protocol):
+    """Return the force (n,) N, positive in tension, at elongations `stretch_mm` (n,) mm
+    beyond the slack length."""
+
+    def __call__(self, stretch_mm: np.ndarray, /, **parameters: Any) -> np.ndarray: ...
+
+
+class PlaceLigaments(Protocol):
+    """Return the region's ligaments with their insertion areas on `anatomy`'s bones."""
+
+    def __call__(self, anatomy: Anatomy, /) -> Sequence[Ligament]: ...
+
+
+class ApplyLoadCase(Protocol):
+    """Return `model` with the load case's loads, boundary conditions and pose added."""
+
+    def __call__(self, model: FEModel, anatomy: Anatomy, /, **parameters: Any) -> FEModel: ...
+
+
+class CheckConstants(Protocol):
+    """Raise `InputError` unless the constants (by parameter name) are admissible."""
+
+    def __call__(self, **constants: float) -> None: ...
+
+
+class ApplyStep(Protocol):
+    """Return the construct after the step (and record what the step did on it)."""
+
+    def __call__(self, construct: Construct, /, **parameters: Any) -> Construct: ...
+
+
+class Solve(Protocol):
+    """Solve `model` and return its `Solution`; `options` are the back end's own."""
+
+    def __call__(self, model: FEModel, /, **options: Any) -> Solution: ...
+
+
+class Unavailable(Protocol):
+    """Return None when the back end can run here, else what is missing and how to get it."""
+
+    def __call__(self) -> str | None: ...
+
+
+class Version(Protocol):
+    """Return the back end's version as its program reports it."""
+
+    def __call__(self) -> str: ...
+
+
+class WriteReport(Protocol):
+    """Write the output's files into `out_dir` from `results` (what results.json holds) and
+    return their paths."""
+
+    def __call__(self, results: Mapping[str, Any], out_dir: Path, /) -> Sequence[Path]: ...
+
+
+def _accepts_nothing(source: str, /) -> bool:
+    return False
+
+
+def _admits_any(**constants: float) -> None:
+    return None
+
+
+def _runs_anywhere() -> str | None:
+    return None
+
+
+def _unknown_version() -> str:
+    return "unknown"
+
+
+# -- the descriptors -----------------------------------------------------------------------
 @dataclass(frozen=True, kw_only=True)
 class Importer(Descriptor):
     """Reads segmented bones into an `Anatomy`.
@@ -109,8 +278,8 @@ class Importer(Descriptor):
     SOURCE`` can pick the importer without being told.
     """
 
-    load: Callable[..., Any] = field(repr=False)
-    accepts: Callable[[str], bool] = field(repr=False, default=lambda source: False)
+    load: LoadAnatomy = field(repr=False)
+    accepts: AcceptsSource = field(repr=False, default=_accepts_nothing)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -130,8 +299,8 @@ class ImplantFamily(Parametrised):
     cortex.
     """
 
-    build: Callable[..., Any] = field(repr=False)
-    place: Callable[..., Any] | None = field(repr=False, default=None)
+    build: BuildImplant = field(repr=False)
+    place: PlaceImplant | None = field(repr=False, default=None)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -142,16 +311,17 @@ class LigamentModel(Parametrised):
     force is (n,) float, N, positive in tension.
     """
 
-    force: Callable[..., Any] = field(repr=False)
+    force: LigamentForce = field(repr=False)
 
 
 @dataclass(frozen=True, kw_only=True)
 class LigamentSet(Descriptor):
-    """The ligaments of one anatomical region: `ligaments(anatomy)` returns them with their
-    insertion areas on both bones, stiffness and model name."""
+    """The ligaments of one anatomical region: `ligaments(anatomy)` returns them
+    (`vsurgery.surgery.ligaments.Ligament`) with their insertion areas on both bones,
+    stiffness and the name of their `LigamentModel`."""
 
     region: str = ""
-    ligaments: Callable[..., Any] = field(repr=False)
+    ligaments: PlaceLigaments = field(repr=False)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -159,18 +329,19 @@ class LoadCase(Parametrised):
     """A task the construct must bear: `apply(model, anatomy, **parameters)` adds its loads,
     boundary conditions and pose to an FE model and returns the new model."""
 
-    apply: Callable[..., Any] = field(repr=False)
+    apply: ApplyLoadCase = field(repr=False)
 
 
 @dataclass(frozen=True, kw_only=True)
 class MaterialModel(Parametrised):
     """A constitutive model of a solid (linear elastic, neo-Hookean).
 
-    `check(**parameters)` raises `InputError` when the constants are not physically
-    admissible (for example nu >= 0.5 for a compressible solid).
+    `parameters` are its constants, each required (a `vsurgery.fe.model.Material` names
+    the model and gives them); `check(**constants)` raises `InputError` when they are not
+    physically admissible (for example nu >= 0.5 for a compressible solid).
     """
 
-    check: Callable[..., None] = field(repr=False, default=lambda **parameters: None)
+    check: CheckConstants = field(repr=False, default=_admits_any)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -181,7 +352,7 @@ class SurgicalStep(Parametrised):
     `uses_registry`; the plan then also passes ``registry=`` (a `Registry`).
     """
 
-    apply: Callable[..., Any] = field(repr=False)
+    apply: ApplyStep = field(repr=False)
     uses_registry: bool = False
 
 
@@ -190,31 +361,32 @@ class Solver(Descriptor):
     """A solver back end: `solve(model, **options)` returns a `Solution`.
 
     `available()` returns None when the back end can run here, else a sentence saying what
-    is missing and how to install it.
+    is missing and how to install it; `version()` the version it reports.
     """
 
-    solve: Callable[..., Any] = field(repr=False)
-    available: Callable[[], str | None] = field(repr=False, default=lambda: None)
-    version: Callable[[], str] = field(repr=False, default=lambda: "unknown")
+    solve: Solve = field(repr=False)
+    available: Unavailable = field(repr=False, default=_runs_anywhere)
+    version: Version = field(repr=False, default=_unknown_version)
 
 
 @dataclass(frozen=True, kw_only=True)
 class Reporter(Descriptor):
-    """An output of a run or a study: `write(result, out_dir)` writes files and returns
+    """An output of a run or a study: `write(results, out_dir)` writes files and returns
     their paths."""
 
-    write: Callable[..., Any] = field(repr=False)
+    write: WriteReport = field(repr=False)
 
 
-#: The registration hooks and the descriptor type each yields, in the order `vsurgery
+#: The registration hooks and the one descriptor type each yields, in the order `vsurgery
 #: plugins` lists them.
-HOOK_TYPES: dict[str, tuple[type[Descriptor], ...]] = {
-    "vsurgery_importers": (Importer,),
-    "vsurgery_implants": (ImplantFamily,),
-    "vsurgery_ligament_models": (LigamentModel, LigamentSet),
-    "vsurgery_load_cases": (LoadCase,),
-    "vsurgery_materials": (MaterialModel,),
-    "vsurgery_steps": (SurgicalStep,),
-    "vsurgery_solvers": (Solver,),
-    "vsurgery_reporters": (Reporter,),
+HOOK_TYPES: dict[str, type[Descriptor]] = {
+    "vsurgery_importers": Importer,
+    "vsurgery_implants": ImplantFamily,
+    "vsurgery_ligament_models": LigamentModel,
+    "vsurgery_ligament_sets": LigamentSet,
+    "vsurgery_load_cases": LoadCase,
+    "vsurgery_materials": MaterialModel,
+    "vsurgery_steps": SurgicalStep,
+    "vsurgery_solvers": Solver,
+    "vsurgery_reporters": Reporter,
 }

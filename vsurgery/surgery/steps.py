@@ -27,7 +27,11 @@ PLANES = ("sagittal", "coronal", "transverse")
 
 
 def _bone(description: str) -> Parameter:
-    return Parameter(name="bone", default=None, description=description)
+    return Parameter(name="bone", type=str, required=True, description=description)
+
+
+def _bones(description: str) -> Parameter:
+    return Parameter(name="bones", type=list, required=True, description=description)
 
 
 @hookimpl
@@ -40,26 +44,25 @@ def vsurgery_steps() -> Iterator[SurgicalStep]:
             _bone("the bone to excise"),
             Parameter(
                 name="pole",
-                default=None,
+                type=str,
                 choices=POLES,
                 description="partial excision: the end of the bone's long axis to take off",
             ),
             Parameter(
                 name="fraction",
-                default=None,
                 minimum=0.0,
                 maximum=1.0,
                 description="partial excision: the share of the bone's length taken off",
             ),
             Parameter(
                 name="plane_point",
-                default=None,
+                type=list,
                 unit="mm",
                 description="partial excision: a point of the cutting plane (3 numbers)",
             ),
             Parameter(
                 name="plane_normal",
-                default=None,
+                type=list,
                 description="partial excision: the plane's normal, into the part removed",
             ),
         ),
@@ -70,9 +73,12 @@ def vsurgery_steps() -> Iterator[SurgicalStep]:
         description="rotate a bone to an angle relative to another in an anatomical plane",
         parameters=(
             _bone("the bone to rotate"),
-            Parameter(name="relative_to", default=None, description="the reference bone"),
+            Parameter(
+                name="relative_to", type=str, required=True, description="the reference bone"
+            ),
             Parameter(
                 name="plane",
+                type=str,
                 default="sagittal",
                 choices=PLANES,
                 description="the anatomical plane of the angle",
@@ -87,7 +93,7 @@ def vsurgery_steps() -> Iterator[SurgicalStep]:
             ),
             Parameter(
                 name="pivot",
-                default=None,
+                type=list,
                 unit="mm",
                 description="the centre of rotation (default: the bone's centre of volume)",
             ),
@@ -104,15 +110,15 @@ def vsurgery_steps() -> Iterator[SurgicalStep]:
     yield SurgicalStep(
         name="remove_cartilage",
         description="remove the cartilage between a set of bones",
-        parameters=(Parameter(name="bones", default=None, description="the bones (a list)"),),
+        parameters=(_bones("the bones whose shared cartilage goes"),),
         apply=lazy("vsurgery.surgery.fusion:remove_cartilage"),
     )
     yield SurgicalStep(
         name="fuse",
         description="declare a set of bones one fused block",
         parameters=(
-            Parameter(name="bones", default=None, description="the bones (a list)"),
-            Parameter(name="name", default=None, description="the block's name"),
+            _bones("the bones to fuse"),
+            Parameter(name="name", type=str, description="the block's name"),
         ),
         apply=lazy("vsurgery.surgery.fusion:fuse"),
     )
@@ -120,17 +126,15 @@ def vsurgery_steps() -> Iterator[SurgicalStep]:
         name="place_implant",
         description="place an implant plugin by name, with its reaming and drilling",
         parameters=(
-            Parameter(name="implant", default=None, description="the implant family's name"),
             Parameter(
-                name="parameters", default=None, description="the family's parameters (a table)"
+                name="implant", type=str, required=True, description="the implant family's name"
             ),
+            Parameter(name="parameters", type=dict, description="the family's parameters"),
             Parameter(
-                name="placement",
-                default=None,
-                description="overrides of the default placement (a table)",
+                name="placement", type=dict, description="overrides of the default placement"
             ),
-            Parameter(name="ream", default=True, description="cut the plate's seat"),
-            Parameter(name="drill", default=True, description="drill the screw holes"),
+            Parameter(name="ream", type=bool, default=True, description="cut the plate's seat"),
+            Parameter(name="drill", type=bool, default=True, description="drill the screw holes"),
         ),
         apply=lazy("vsurgery.surgery.placement:place_implant"),
         uses_registry=True,

@@ -94,7 +94,7 @@ def vsurgery_load_cases() -> Iterator[LoadCase]:
 
 
 @hookimpl
-def vsurgery_ligament_models() -> Iterator[LigamentSet]:
+def vsurgery_ligament_sets() -> Iterator[LigamentSet]:
     """Yield the wrist's extrinsic and intrinsic carpal ligaments (`vsurgery_wrist.ligaments`)."""
     yield LigamentSet(
         name="wrist-carpal",
