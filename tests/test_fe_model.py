@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from vsurgery.errors import ModelError
+from vsurgery.fe.materials import material_models
 from vsurgery.fe.meshes import box, faces_where
 from vsurgery.fe.model import (
     Boundary,
@@ -137,9 +138,9 @@ def test_inconsistent_models_are_named_errors(changes, message):
     [
         (lambda: Surface("s", [], []), "surface 's' has no faces"),
         (lambda: ElementBlock("b", "C3D10", np.zeros((2, 4), int)), r"shape \(2, 4\)"),
-        (lambda: Material("m", "linear-elastic", {"E": 1.0}), r"needs constants \['E', 'nu'\]"),
+        (lambda: Material("m", "linear-elastic", {"E": "stiff"}), "E = 'stiff' is not a number"),
+        (lambda: Material("m", "", {}), "names no constitutive model"),
         (lambda: Material.linear_elastic("m", 100.0, 0.5), "nu = 0.5"),
-        (lambda: Material("m", "mooney", {}), "unknown model 'mooney'"),
         (lambda: SpringSet("s", [[0, 1]], [1.0, 0.0], [0, 1]), "must increase"),
         (lambda: Step(initial_increment=2.0), "increments must satisfy"),
         (lambda: Boundary("s", axes=(3,)), "axes"),
@@ -149,6 +150,44 @@ def test_inconsistent_models_are_named_errors(changes, message):
 def test_inconsistent_parts_are_named_errors(make, message):
     with pytest.raises(ModelError, match=message):
         make()
+
+
+@pytest.mark.parametrize(
+    ("material", "message"),
+    [
+        (
+            Material("m", "linear-elastic", {"E": 1.0}),
+            r"'m': linear-elastic: parameter 'nu' is required",
+        ),
+        (Material("m", "linear-elastic", {"E": 1.0, "nu": 0.7}), r"'nu' = 0.7 - is above 0.5"),
+        (Material("m", "neo-hookean", {"C10": 1.0, "D1": 0.0}), "D1 = 0.0 1/MPa must be positive"),
+        (
+            Material("m", "linear-elastic", {"E": 1, "nu": 0, "G": 1}),
+            r"unknown parameter\(s\) \['G'\]",
+        ),
+        (Material("m", "mooney", {}), "model 'mooney' is not one of the core's own"),
+    ],
+)
+def test_constants_are_checked_against_their_model(material, message):
+    model = two_block_model(
+        materials=(material, Material.neo_hookean("cartilage", 0.28, 0.15)),
+        sections=(Section("bone", "m"), Section("soft", "cartilage")),
+    )
+    with pytest.raises(ModelError, match=message):
+        material_models(model)
+
+
+def test_the_registry_knows_the_models_of_plugins(registry):
+    model = two_block_model()
+    assert {n: m.name for n, m in material_models(model, registry).items()} == {
+        "cortical": "linear-elastic",
+        "cartilage": "neo-hookean",
+    }
+    foam = two_block_model(
+        materials=(Material("cortical", "foam", {}), Material.neo_hookean("cartilage", 0.28, 0.15))
+    )
+    with pytest.raises(ModelError, match="material 'cortical': unknown material model 'foam'"):
+        material_models(foam, registry)
 
 
 def test_vtu_export_keeps_numbers_and_wedge_orientation(tmp_path):

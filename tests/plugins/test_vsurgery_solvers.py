@@ -12,7 +12,7 @@ def test_a_third_party_solver_says_why_it_cannot_run(registry_with):
         @hookimpl
         def vsurgery_solvers():
             yield Solver(name="acme-fem", description="Acme FEM",
-                         solve=lambda model: None,
+                         solve=lambda model, registry: None,
                          available=lambda: "acme-fem needs the ACME_HOME variable",
                          version=lambda: "7.1")
         """)
@@ -52,7 +52,7 @@ def test_the_builtin_embedded_solver_runs_anywhere_and_solves_a_model(registry):
         node_sets=(NodeSet("clamp", np.flatnonzero(np.isclose(nodes[:, 0], 0.0))),),
         steps=(Step(boundaries=(Boundary("clamp"),), loads=(pull,)),),
     )
-    solution = embedded.solve(model)
+    solution = embedded.solve(model, registry=registry)
     assert solution.solver == "embedded"
     assert solution.reactions["clamp"] == pytest.approx([-5.0, 0.0, 0.0], abs=1e-9)
 

@@ -49,11 +49,12 @@ def run(args: argparse.Namespace) -> int:
     from vsurgery.solvers.solution import write_solution_json, write_solution_vtu
 
     model = read_deck(args.deck)
-    solver = registry_from(args).solver(args.solver)
+    registry = registry_from(args)
+    solver = registry.solver(args.solver)
     missing = solver.available()
     if missing is not None:
         raise SolverError(f"solver {args.solver!r} cannot run here: {missing}")
-    solution = solver.solve(model)
+    solution = solver.solve(model, registry=registry)
     with OutputFolder(args.out) as out:
         write_solution_vtu(model, solution, out.path("solution.vtu"))
         write_solution_json(model, solution, out.path("solution.json"))

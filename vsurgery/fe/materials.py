@@ -1,4 +1,5 @@
-"""Constitutive models of solids, registered as the built-in `vsurgery_materials` plugin.
+"""Constitutive models of solids, registered as the built-in `vsurgery_materials` plugin,
+and the check of a model's materials against the registered models (`material_models`).
 
 Constants are in MPa (moduli) and 1/MPa (the neo-Hookean compressibility D1); Poisson's
 ratio is dimensionless.
@@ -7,10 +8,15 @@ ratio is dimensionless.
 from __future__ import annotations
 
 from collections.abc import Iterator
+from typing import TYPE_CHECKING
 
 from vsurgery import hookimpl
-from vsurgery.errors import InputError
+from vsurgery.errors import InputError, ModelError, VSurgeryError
 from vsurgery.plugins.types import MaterialModel, Parameter
+
+if TYPE_CHECKING:
+    from vsurgery.fe.model import FEModel
+    from vsurgery.plugins.registry import Registry
 
 LINEAR_ELASTIC = "linear-elastic"
 NEO_HOOKEAN = "neo-hookean"
@@ -51,45 +57,91 @@ def elastic_from_neo_hookean(C10: float, D1: float) -> tuple[float, float]:
     return 9.0 * K * mu / (3.0 * K + mu), (3.0 * K - 2.0 * mu) / (2.0 * (3.0 * K + mu))
 
 
+#: Isotropic Hooke's law (E in MPa, nu), the deck's ``*ELASTIC``.
+LINEAR_ELASTIC_MODEL = MaterialModel(
+    name=LINEAR_ELASTIC,
+    description="isotropic Hooke's law, small strain",
+    parameters=(
+        Parameter(name="E", required=True, unit="MPa", minimum=0.0, description="Young's modulus"),
+        Parameter(
+            name="nu",
+            required=True,
+            unit="-",
+            minimum=-1.0,
+            maximum=0.5,
+            description="Poisson's ratio",
+        ),
+    ),
+    check=check_linear_elastic,
+    deck_keyword="*ELASTIC",
+)
+
+#: Compressible neo-Hookean (C10 in MPa, D1 in 1/MPa), the deck's ``*HYPERELASTIC, NEO HOOKE``.
+NEO_HOOKEAN_MODEL = MaterialModel(
+    name=NEO_HOOKEAN,
+    description="compressible neo-Hookean, W = C10 (I1bar - 3) + (J - 1)^2 / D1",
+    parameters=(
+        Parameter(
+            name="C10",
+            required=True,
+            unit="MPa",
+            minimum=0.0,
+            description="half the initial shear modulus",
+        ),
+        Parameter(
+            name="D1",
+            required=True,
+            unit="1/MPa",
+            minimum=0.0,
+            description="twice the inverse of the initial bulk modulus",
+        ),
+    ),
+    check=check_neo_hookean,
+    deck_keyword="*HYPERELASTIC, NEO HOOKE",
+)
+
+#: The core's own models: what a model built without a registry may name (a deck read by
+#: `vsurgery.fe.deck.read_deck`, a model built in Python), and what the embedded solver
+#: evaluates.
+BUILT_IN_MODELS: tuple[MaterialModel, ...] = (LINEAR_ELASTIC_MODEL, NEO_HOOKEAN_MODEL)
+
+
 @hookimpl
 def vsurgery_materials() -> Iterator[MaterialModel]:
     """Yield the isotropic linear-elastic and compressible neo-Hookean models."""
-    yield MaterialModel(
-        name=LINEAR_ELASTIC,
-        description="isotropic Hooke's law, small strain",
-        parameters=(
-            Parameter(
-                name="E", required=True, unit="MPa", minimum=0.0, description="Young's modulus"
-            ),
-            Parameter(
-                name="nu",
-                required=True,
-                unit="-",
-                minimum=-1.0,
-                maximum=0.5,
-                description="Poisson's ratio",
-            ),
-        ),
-        check=check_linear_elastic,
-    )
-    yield MaterialModel(
-        name=NEO_HOOKEAN,
-        description="compressible neo-Hookean, W = C10 (I1bar - 3) + (J - 1)^2 / D1",
-        parameters=(
-            Parameter(
-                name="C10",
-                required=True,
-                unit="MPa",
-                minimum=0.0,
-                description="half the initial shear modulus",
-            ),
-            Parameter(
-                name="D1",
-                required=True,
-                unit="1/MPa",
-                minimum=0.0,
-                description="twice the inverse of the initial bulk modulus",
-            ),
-        ),
-        check=check_neo_hookean,
-    )
+    yield from BUILT_IN_MODELS
+
+
+def material_models(model: FEModel, registry: Registry | None = None) -> dict[str, MaterialModel]:
+    """Return the constitutive model of each of `model`'s materials, by material name, after
+    checking the material's constants against it: every constant the model declares and no
+    other, each within its bounds, and admissible together (`MaterialModel.check`).
+
+    registry : where the models are looked up, so that a plugin's material reaches the
+        solvers; None looks among the core's own (`BUILT_IN_MODELS`) only.
+
+    This is where constants meet their model, and not `vsurgery.fe.model.Material`: a model
+    is built in many places without a registry (the deck reader, tests), while the solvers
+    and the model builder, which must know every model they evaluate, have one. Raises
+    `ModelError` naming the material.
+    """
+    own = {m.name: m for m in BUILT_IN_MODELS}
+    found: dict[str, MaterialModel] = {}
+    for material in model.materials:
+        where = f"material {material.name!r}"
+        try:
+            if registry is not None:
+                descriptor = registry.material_model(material.model)
+            elif material.model in own:
+                descriptor = own[material.model]
+            else:
+                raise ModelError(
+                    f"model {material.model!r} is not one of the core's own ({', '.join(own)}); "
+                    "look it up in the registry that has its plugin"
+                )
+            values = descriptor.resolve(material.constants)
+            descriptor.check(**values)
+        except VSurgeryError as exc:
+            raise ModelError(f"{where}: {exc}") from None
+        found[material.name] = descriptor
+    return found

@@ -24,6 +24,7 @@ the new one again.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
@@ -33,14 +34,12 @@ import numpy as np
 
 from vsurgery.errors import InputError, ModelError
 from vsurgery.fe.elements import ELEMENT_TYPES, ElementType, element_type
-from vsurgery.fe.materials import check_linear_elastic, check_neo_hookean
-
-#: The constitutive models a `Material` can name, with the constants each needs and the
-#: check the core's `vsurgery_materials` plugin registers for them.
-MATERIAL_MODELS = {
-    "linear-elastic": (("E", "nu"), check_linear_elastic),
-    "neo-hookean": (("C10", "D1"), check_neo_hookean),
-}
+from vsurgery.fe.materials import (
+    LINEAR_ELASTIC,
+    NEO_HOOKEAN,
+    check_linear_elastic,
+    check_neo_hookean,
+)
 
 
 def _frozen(values, dtype, shape_tail: tuple[int, ...], what: str) -> np.ndarray:
@@ -117,11 +116,17 @@ class ElementBlock:
 
 @dataclass(frozen=True)
 class Material:
-    """A named material: a constitutive model of `MATERIAL_MODELS` and its constants.
+    """A named material: the name of its constitutive model and the model's constants.
 
-    model : ``"linear-elastic"`` (E in MPa, nu) or ``"neo-hookean"`` (C10 in MPa, D1 in
-        1/MPa), the names the `vsurgery_materials` plugin registers
-    constants : the model's constants by name
+    model : the name of a registered `vsurgery.plugins.types.MaterialModel`
+        (``"linear-elastic"``: E in MPa, nu; ``"neo-hookean"``: C10 in MPa, D1 in 1/MPa; or
+        a plugin's)
+    constants : the model's constants by name, finite numbers
+
+    The model holds names, not the registry: the constants are checked against the
+    registered model by whoever has a registry, the solvers and the model builder
+    (`vsurgery.fe.materials.material_models`). `linear_elastic` and `neo_hookean`, the
+    core's own models, check theirs at once.
     """
 
     name: str
@@ -130,32 +135,36 @@ class Material:
 
     def __post_init__(self) -> None:
         where = f"material {self.name!r}"
-        if self.model not in MATERIAL_MODELS:
-            raise ModelError(
-                f"{where}: unknown model {self.model!r}; known: {', '.join(MATERIAL_MODELS)}"
-            )
-        names, check = MATERIAL_MODELS[self.model]
-        if set(self.constants) != set(names):
-            raise ModelError(
-                f"{where}: {self.model} needs constants {list(names)}, got "
-                f"{sorted(self.constants)}"
-            )
-        constants = {k: float(self.constants[k]) for k in names}
-        try:
-            check(**constants)
-        except InputError as exc:
-            raise ModelError(f"{where}: {exc}") from None
+        if not self.model:
+            raise ModelError(f"{where}: names no constitutive model")
+        constants = {}
+        for key, value in self.constants.items():
+            try:
+                constants[key] = float(value)
+            except (TypeError, ValueError):
+                raise ModelError(f"{where}: constant {key} = {value!r} is not a number") from None
+            if not math.isfinite(constants[key]):
+                raise ModelError(f"{where}: constant {key} = {value!r} is not finite")
         object.__setattr__(self, "constants", _frozen_mapping(constants))
 
     @classmethod
     def linear_elastic(cls, name: str, E: float, nu: float) -> Material:
         """Return an isotropic linear-elastic material: E in MPa, nu dimensionless."""
-        return cls(name, "linear-elastic", {"E": E, "nu": nu})
+        _admissible(name, check_linear_elastic, E=E, nu=nu)
+        return cls(name, LINEAR_ELASTIC, {"E": E, "nu": nu})
 
     @classmethod
     def neo_hookean(cls, name: str, C10: float, D1: float) -> Material:
         """Return a compressible neo-Hookean material: C10 in MPa, D1 in 1/MPa."""
-        return cls(name, "neo-hookean", {"C10": C10, "D1": D1})
+        _admissible(name, check_neo_hookean, C10=C10, D1=D1)
+        return cls(name, NEO_HOOKEAN, {"C10": C10, "D1": D1})
+
+
+def _admissible(name: str, check, **constants: float) -> None:
+    try:
+        check(**constants)
+    except InputError as exc:
+        raise ModelError(f"material {name!r}: {exc}") from None
 
 
 @dataclass(frozen=True)

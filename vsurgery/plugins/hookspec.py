@@ -132,8 +132,11 @@ def vsurgery_load_cases() -> Iterable[LoadCase]:
 def vsurgery_materials() -> Iterable[MaterialModel]:
     """Yield the constitutive models of solids this plugin provides.
 
-    Called when an FE model's materials are checked and when a solver maps them. Each
-    `MaterialModel` declares its constants with units and checks that they are admissible.
+    Called when a solver (or the model builder) looks up the model each material of an FE
+    model names (`vsurgery.fe.materials.material_models`). Each `MaterialModel` declares its
+    constants with units, checks that they are admissible, and says how a deck writes it
+    (`deck_keyword`): the CalculiX back end evaluates any model with a keyword, the embedded
+    solver its own two, and a solver refuses a model it cannot evaluate by name.
 
     Example::
 
@@ -144,7 +147,7 @@ def vsurgery_materials() -> Iterable[MaterialModel]:
                                                       minimum=0.0),
                                             Parameter(name="nu", required=True,
                                                       minimum=-1.0, maximum=0.5)),
-                                check=check_linear_elastic)
+                                check=check_linear_elastic, deck_keyword="*ELASTIC")
     """
 
 

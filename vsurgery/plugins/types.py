@@ -26,6 +26,7 @@ if TYPE_CHECKING:  # the types the callables take and return, never imported at 
 
     from vsurgery.anatomy.model import Anatomy
     from vsurgery.fe.model import FEModel
+    from vsurgery.plugins.registry import Registry
     from vsurgery.solvers.solution import Solution
     from vsurgery.surgery.construct import Construct
     from vsurgery.surgery.implant import Implant, Placement
@@ -228,9 +229,10 @@ class ApplyStep(Protocol):
 
 
 class Solve(Protocol):
-    """Solve `model` and return its `Solution`; `options` are the back end's own."""
+    """Solve `model` and return its `Solution`. vsurgery passes the `registry` the model's
+    material models are looked up in; `options` are the back end's own."""
 
-    def __call__(self, model: FEModel, /, **options: Any) -> Solution: ...
+    def __call__(self, model: FEModel, /, *, registry: Registry, **options: Any) -> Solution: ...
 
 
 class Unavailable(Protocol):
@@ -339,9 +341,16 @@ class MaterialModel(Parametrised):
     `parameters` are its constants, each required (a `vsurgery.fe.model.Material` names
     the model and gives them); `check(**constants)` raises `InputError` when they are not
     physically admissible (for example nu >= 0.5 for a compressible solid).
+
+    `deck_keyword` is the Abaqus/CalculiX keyword line that introduces the model in a deck
+    (``*ELASTIC``, ``*HYPERELASTIC, MOONEY-RIVLIN``), its data line the constants in the
+    order of `parameters`: the CalculiX back end evaluates any model that has one. None: no
+    deck can hold it. A solver that cannot evaluate a model refuses it, naming the material,
+    the model and itself.
     """
 
     check: CheckConstants = field(repr=False, default=_admits_any)
+    deck_keyword: str | None = None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -358,7 +367,7 @@ class SurgicalStep(Parametrised):
 
 @dataclass(frozen=True, kw_only=True)
 class Solver(Descriptor):
-    """A solver back end: `solve(model, **options)` returns a `Solution`.
+    """A solver back end: `solve(model, registry=registry, **options)` returns a `Solution`.
 
     `available()` returns None when the back end can run here, else a sentence saying what
     is missing and how to install it; `version()` the version it reports.

@@ -19,12 +19,14 @@ the largest element number. Set names must differ in more than case (ccx upper-c
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
 
 from vsurgery.errors import ModelError
+from vsurgery.fe.materials import material_models
 from vsurgery.fe.model import FEModel, SpringSet, Step
+from vsurgery.plugins.types import MaterialModel
 
 #: The comment that marks a SPRINGA set as rigid connectors, so that a deck read back
 #: (`vsurgery.fe.deck.reader`) has them as connectors again; ccx ignores comments.
@@ -38,11 +40,6 @@ RESULTS_END = "** vsurgery: end of the result requests of the CalculiX back end"
 #: mm beyond each end of a spring curve that the deck's curve reaches (see the docstring).
 SPRING_REACH = 100.0
 
-_CCX_MODEL = {
-    "linear-elastic": ("*ELASTIC", ("E", "nu")),
-    "neo-hookean": ("*HYPERELASTIC, NEO HOOKE", ("C10", "D1")),
-}
-
 
 def number(value: float) -> str:
     """Format a float for a ccx field (13 significant digits, at most 20 characters)."""
@@ -54,8 +51,15 @@ def _rows(values: Sequence[int], per_line: int = 16) -> Iterable[str]:
         yield ", ".join(str(v) for v in values[start : start + per_line])
 
 
-def write_deck(model: FEModel) -> str:
-    """Return the deck text of `model` (mm, N, MPa)."""
+def write_deck(model: FEModel, materials: Mapping[str, MaterialModel] | None = None) -> str:
+    """Return the deck text of `model` (mm, N, MPa).
+
+    materials : the constitutive model of each of the model's materials, by material name,
+        as `vsurgery.fe.materials.material_models` returns them from a registry; None:
+        the core's own models. Each is written as its `deck_keyword` and its constants in
+        the order of its parameters; a model without a keyword is a `ModelError`.
+    """
+    materials = material_models(model) if materials is None else materials
     _check_names(model)
     lines: list[str] = []
     out = lines.append
@@ -98,10 +102,15 @@ def write_deck(model: FEModel) -> str:
             f"{e}, S{f + 1}" for e, f in zip(element_ids, surface.faces.tolist(), strict=True)
         )
     for material in model.materials:
-        keyword, names = _CCX_MODEL[material.model]
+        law = materials[material.name]
+        if law.deck_keyword is None:
+            raise ModelError(
+                f"material {material.name!r}: its model {law.name!r} has no deck keyword "
+                "(MaterialModel.deck_keyword), so no deck can hold it"
+            )
         out(f"*MATERIAL, NAME={material.name}")
-        out(keyword)
-        out(", ".join(number(material.constants[n]) for n in names))
+        out(law.deck_keyword)
+        out(", ".join(number(material.constants[p.name]) for p in law.parameters))
     for section in model.sections:
         out(f"*SOLID SECTION, ELSET={section.elements}, MATERIAL={section.material}")
     for springs in model.springs:
@@ -127,22 +136,25 @@ def write_deck(model: FEModel) -> str:
         out(f"*CONTACT PAIR, INTERACTION={pair.interaction}, TYPE=SURFACE TO SURFACE{adjust}")
         out(f"{pair.slave}, {pair.master}")
     for index, step in enumerate(model.steps):
-        lines.extend(_step(model, step, first=index == 0))
+        lines.extend(_step(model, step, materials, first=index == 0))
     return "\n".join(lines) + "\n"
 
 
-def needs_nlgeom(model: FEModel, step: Step) -> bool:
+def needs_nlgeom(model: FEModel, step: Step, materials: Mapping[str, MaterialModel]) -> bool:
     """Whether ccx must run `step` geometrically nonlinear: asked for, or needed by a
-    hyperelastic material, a nonlinear spring or contact."""
+    hyperelastic material (of `materials`, by material name), a nonlinear spring or
+    contact."""
     return (
         step.nlgeom
         or bool(model.springs or model.contacts)
-        or any(m.model == "neo-hookean" for m in model.materials)
+        or any(str(m.deck_keyword).startswith("*HYPERELASTIC") for m in materials.values())
     )
 
 
-def _step(model: FEModel, step: Step, first: bool) -> list[str]:
-    nlgeom = ", NLGEOM" if needs_nlgeom(model, step) else ""
+def _step(
+    model: FEModel, step: Step, materials: Mapping[str, MaterialModel], first: bool
+) -> list[str]:
+    nlgeom = ", NLGEOM" if needs_nlgeom(model, step, materials) else ""
     new = "" if first else ", OP=NEW"
     lines = [f"*STEP{nlgeom}, INC={step.max_increments}", "*STATIC"]
     lines.append(

@@ -18,14 +18,16 @@ import tempfile
 import time
 from collections.abc import Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from vsurgery import hookimpl
 from vsurgery.errors import SolverError
 from vsurgery.fe.deck import write_deck
+from vsurgery.fe.materials import material_models
 from vsurgery.fe.model import FEModel
-from vsurgery.plugins.types import Solver
+from vsurgery.plugins.types import MaterialModel, Solver
 from vsurgery.solvers.calculix import results
 from vsurgery.solvers.solution import (
     ContactResult,
@@ -35,6 +37,9 @@ from vsurgery.solvers.solution import (
     boundary_reactions,
     prescribed_mask,
 )
+
+if TYPE_CHECKING:
+    from vsurgery.plugins.registry import Registry
 
 NAME = "calculix"
 CCX_ENV = "VSURGERY_CCX"
@@ -83,26 +88,43 @@ def _ccx() -> str:
 
 
 def solve(
-    model: FEModel, *, work_dir: str | Path | None = None, timeout: float = 3600.0
+    model: FEModel,
+    *,
+    registry: Registry | None = None,
+    work_dir: str | Path | None = None,
+    timeout: float = 3600.0,
 ) -> Solution:
     """Solve `model` with ccx and return its `Solution` at the end of the last step.
 
+    registry : where the materials' models are looked up (None: the core's own); ccx
+        evaluates every model with a deck keyword (`MaterialModel.deck_keyword`) and the
+        others are refused by name
     work_dir : keep the deck and ccx's files in this folder (created if needed) instead of
         a temporary one that is removed afterwards
     timeout : seconds before ccx is stopped and a `SolverError` raised
     """
+    laws = material_models(model, registry)
+    for name, law in laws.items():
+        if law.deck_keyword is None:
+            raise SolverError(
+                f"solver {NAME!r} cannot evaluate material {name!r}: its model {law.name!r} "
+                "has no CalculiX keyword (MaterialModel.deck_keyword); solve the model with "
+                "a solver that evaluates it"
+            )
     program = _ccx()
     if work_dir is not None:
         folder = Path(work_dir)
         folder.mkdir(parents=True, exist_ok=True)
-        return _solve_in(model, program, folder, timeout)
+        return _solve_in(model, laws, program, folder, timeout)
     with tempfile.TemporaryDirectory(prefix="vsurgery-ccx-") as tmp:
-        return _solve_in(model, program, Path(tmp), timeout)
+        return _solve_in(model, laws, program, Path(tmp), timeout)
 
 
-def _solve_in(model: FEModel, program: str, folder: Path, timeout: float) -> Solution:
+def _solve_in(
+    model: FEModel, laws: dict[str, MaterialModel], program: str, folder: Path, timeout: float
+) -> Solution:
     started = time.perf_counter()
-    (folder / "job.inp").write_text(write_deck(model))
+    (folder / "job.inp").write_text(write_deck(model, laws))
     env = dict(os.environ)
     env.setdefault("OMP_NUM_THREADS", "1")
     env["CCX_NPROC_STIFFNESS"] = env["OMP_NUM_THREADS"]

@@ -36,12 +36,14 @@ from __future__ import annotations
 import logging
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sp
 
 from vsurgery import __version__
 from vsurgery.errors import ModelError, SolverError
+from vsurgery.fe import materials
 from vsurgery.fe.model import FEModel
 from vsurgery.solvers.embedded import NAME
 from vsurgery.solvers.embedded import contact as contact_mod
@@ -63,6 +65,9 @@ from vsurgery.solvers.solution import (
     Solution,
     boundary_reactions,
 )
+
+if TYPE_CHECKING:
+    from vsurgery.plugins.registry import Registry
 
 log = logging.getLogger(__name__)
 
@@ -176,8 +181,15 @@ class EmbeddedSolve:
 
     def _block(self, block) -> SolidBlock:
         material = self.model.block_material(block)
-        if material.model == "neo-hookean":
+        if material.model == materials.NEO_HOOKEAN:
             law = Law(NEO_HOOKEAN, dict(material.constants))
+        elif material.model != materials.LINEAR_ELASTIC:
+            raise SolverError(
+                f"solver {NAME!r} cannot evaluate material {material.name!r} (element block "
+                f"{block.name!r}): its model {material.model!r} is not one the solver "
+                f"implements ({materials.LINEAR_ELASTIC}, {materials.NEO_HOOKEAN}); solve the "
+                "model with a solver that evaluates it (`vsurgery plugins` lists the solvers)"
+            )
         elif self.nlgeom:
             law = Law(SAINT_VENANT_KIRCHHOFF, dict(material.constants))
         else:
@@ -739,6 +751,8 @@ def solve(
     linear_solver: str = "auto",
     stabilisation: float = STABILISATION,
     energy_bound: float = ENERGY_BOUND,
+    *,
+    registry: Registry | None = None,
 ) -> Solution:
     """Solve `model` (mm, N, MPa, s) with the embedded solver; return its `Solution`.
 
@@ -749,7 +763,11 @@ def solve(
         body is then an error)
     energy_bound : the largest stabilisation energy share of the strain energy accepted
         without a warning in the log
-    Raises `SolverError` when a body is free or an increment fails at the minimum size (its
-    ``last_converged`` attribute holds the last converged state as a `Solution`).
+    registry : where the materials' models are looked up and their constants checked
+        (`vsurgery.fe.materials.material_models`; None: the core's own models)
+    Raises `SolverError` when a body is free, an increment fails at the minimum size (its
+    ``last_converged`` attribute holds the last converged state as a `Solution`) or a
+    material's model is not linear-elastic or neo-Hookean, the two it implements.
     """
+    materials.material_models(model, registry)
     return EmbeddedSolve(model, linear_solver, stabilisation, energy_bound).run()
