@@ -25,6 +25,9 @@ def shipped_wrist() -> None:
         from vsurgery_wrist.forearm import ForearmShape
 
         from vsurgery.anatomy import load_anatomy
+        from vsurgery.plugins.registry import Registry
+
+        registry = Registry()
 
         runs = [
             ("cold cache (prebuilt forearm and joints)", {}),
@@ -35,7 +38,7 @@ def shipped_wrist() -> None:
         ]
         for run, shape in runs:
             start = time.perf_counter()
-            anatomy = load_anatomy("wrist", forearm_shape=ForearmShape(**shape))
+            anatomy = load_anatomy("wrist", registry, forearm_shape=ForearmShape(**shape))
             elapsed = time.perf_counter() - start
             print(
                 f"shipped wrist, {run}: {elapsed:.1f} s "

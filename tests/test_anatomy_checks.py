@@ -72,33 +72,33 @@ def test_units_must_be_mm_or_m():
         ImportSettings(units="cm")
 
 
-def test_two_files_for_one_bone_are_refused():
+def test_two_files_for_one_bone_are_refused(registry):
     with pytest.raises(
         AnatomyError, match=r"more than one file for a bone \(lunate: Lunate_R\.off, lunate\.off\)"
     ):
-        load_anatomy(BAD / "duplicate")
+        load_anatomy(BAD / "duplicate", registry)
 
 
-def test_overlapping_bones_are_refused_beyond_the_tolerance():
+def test_overlapping_bones_are_refused_beyond_the_tolerance(registry):
     # Two 5 mm spheres 8 mm apart overlap by 2 mm.
     with pytest.raises(
         AnatomyError, match=r"capitate and lunate by 1\.9\d mm|lunate and capitate by 1\.9\d mm"
     ):
-        load_anatomy(BAD / "overlap", side="right")
+        load_anatomy(BAD / "overlap", registry, side="right")
     anatomy = load_anatomy(
-        BAD / "overlap", side="right", checks=ImportSettings(max_overlap_mm=3.0)
+        BAD / "overlap", registry, side="right", checks=ImportSettings(max_overlap_mm=3.0)
     )
     assert any(n.kind == "warning" and "overlaps" in n.message for n in anatomy.log)
 
 
-def test_a_folder_names_its_bones_and_reports_the_rest(tmp_path):
+def test_a_folder_names_its_bones_and_reports_the_rest(tmp_path, registry):
     sphere = trimesh.creation.icosphere(subdivisions=3, radius=5.0)
     sphere.export(tmp_path / "Os_Lunatum.stl")
     sphere.copy().apply_translation([11, 0, 0]).export(tmp_path / "capitate_R.ply")
     sphere.copy().apply_translation([0, 30, 0]).export(tmp_path / "skin.obj")
     sphere.copy().apply_translation([30, 0, 0]).export(tmp_path / "seg_07.off")
     (tmp_path / "mapping.json").write_text('{"seg_07.off": "third metacarpal"}')
-    anatomy = load_anatomy(tmp_path, side="right")
+    anatomy = load_anatomy(tmp_path, registry, side="right")
     assert anatomy.names == ("lunate", "capitate", "mc3")
     assert anatomy.metadata["files"] == {
         "lunate": "Os_Lunatum.stl",
@@ -110,14 +110,14 @@ def test_a_folder_names_its_bones_and_reports_the_rest(tmp_path):
     np.testing.assert_allclose(anatomy.bone("mc3").landmarks.centroid, [30, 0, 0], atol=1e-6)
 
 
-def test_a_bad_mapping_names_the_file(tmp_path):
+def test_a_bad_mapping_names_the_file(tmp_path, registry):
     shutil.copy(BAD / "inverted.off", tmp_path / "a.off")
     (tmp_path / "mapping.json").write_text('{"a.off": "kneecap"}')
     with pytest.raises(InputError, match=r"'kneecap' \(for a\.off\) is not a bone"):
-        load_anatomy(tmp_path)
+        load_anatomy(tmp_path, registry)
 
 
-def test_missing_bones_are_named(tmp_path):
+def test_missing_bones_are_named(tmp_path, registry):
     trimesh.creation.icosphere(radius=5.0).export(tmp_path / "lunate.stl")
     with pytest.raises(AnatomyError, match="bones missing for what was asked: scaphoid, capitate"):
-        load_anatomy(tmp_path, require=["scaphoid", "capitate"])
+        load_anatomy(tmp_path, registry, require=["scaphoid", "capitate"])

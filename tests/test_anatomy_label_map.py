@@ -67,15 +67,15 @@ def check_ellipsoids(anatomy, first, second):
     assert joint.min_gap < 0.5  # the ellipsoids touch
 
 
-def test_a_nifti_label_map_with_a_sidecar_table(nifti):
+def test_a_nifti_label_map_with_a_sidecar_table(nifti, registry):
     path, first, second = nifti
-    anatomy = load_anatomy(path, side="right")
+    anatomy = load_anatomy(path, registry, side="right")
     check_ellipsoids(anatomy, first, second)
     assert anatomy.metadata["importer"] == "label-map"
     np.testing.assert_allclose(anatomy.metadata["voxel_spacing"], SPACING)
 
 
-def test_an_nrrd_in_lps_space_comes_back_in_ras(tmp_path):
+def test_an_nrrd_in_lps_space_comes_back_in_ras(tmp_path, registry):
     labels, first, second = ellipsoids()
     a = np.diag([-1.0, -1.0, 1.0, 1.0]) @ affine()  # the same voxels, in LPS coordinates
     header = {
@@ -90,7 +90,7 @@ def test_an_nrrd_in_lps_space_comes_back_in_ras(tmp_path):
         '# ITK-SNAP label description\n0 0 0 0 0 0 0 "Clear Label"\n'
         '1 255 0 0 1 1 1 "lunate"\n2 0 255 0 1 1 1 "capitate"\n'
     )
-    anatomy = load_anatomy(path, labels=table, side="right")
+    anatomy = load_anatomy(path, registry, labels=table, side="right")
     check_ellipsoids(anatomy, first, second)
 
 
@@ -103,22 +103,24 @@ def test_label_tables(tmp_path):
         read_label_table(text)
 
 
-def test_labels_outside_the_table_and_names_that_are_no_bone_are_reported(nifti, tmp_path):
+def test_labels_outside_the_table_and_names_that_are_no_bone_are_reported(
+    nifti, tmp_path, registry
+):
     path, _, _ = nifti
-    anatomy = load_anatomy(path, labels={1: "lunate", 3: "tendon"}, side="right")
+    anatomy = load_anatomy(path, registry, labels={1: "lunate", 3: "tendon"}, side="right")
     assert anatomy.names == ("lunate",)
     messages = [n.message for n in anatomy.log]
     assert any("label 3 ('tendon') names no bone" in m for m in messages)
     assert any("label 2 is in the image but not in the table" in m for m in messages)
 
 
-def test_no_table_and_non_integer_labels_are_refused(tmp_path):
+def test_no_table_and_non_integer_labels_are_refused(tmp_path, registry):
     labels, _, _ = ellipsoids()
     path = tmp_path / "bare.nii"
     nibabel.save(nibabel.Nifti1Image(labels, affine()), path)
     with pytest.raises(InputError, match="give the label table"):
-        load_anatomy(path)
+        load_anatomy(path, registry)
     fractional = tmp_path / "fractional.nii"
     nibabel.save(nibabel.Nifti1Image(labels.astype(np.float32) * 0.5, affine()), fractional)
     with pytest.raises(AnatomyError, match="not integer labels"):
-        load_anatomy(fractional, labels={1: "lunate"})
+        load_anatomy(fractional, registry, labels={1: "lunate"})

@@ -87,12 +87,14 @@ def test_show_the_shipped_wrist(tmp_path, capsys, shipped_wrist):
     assert png.stat().st_size > 50_000
 
 
-def test_an_exported_wrist_reads_back_with_its_frame_and_provenance(tmp_path, shipped_wrist):
+def test_an_exported_wrist_reads_back_with_its_frame_and_provenance(
+    tmp_path, shipped_wrist, registry
+):
     from vsurgery.anatomy import load_anatomy
 
     out = tmp_path / "wrist"
     assert main(["anatomy", "import", "wrist", "--out", str(out)]) == 0
-    again = load_anatomy(out)
+    again = load_anatomy(out, registry)
     assert again.names == shipped_wrist.names
     assert (
         again.metadata["model_derived"] is True and again.metadata["importer"] == "surface-folder"

@@ -110,10 +110,10 @@ def test_metacarpal_primary_axes_point_distally(shipped_wrist):
         assert length == pytest.approx(bounds_length, rel=0.15), name
 
 
-def test_the_left_wrist_mirrors_the_right(shipped_wrist):
+def test_the_left_wrist_mirrors_the_right(shipped_wrist, installed_registry):
     from vsurgery.anatomy import load_anatomy
 
-    left = load_anatomy("wrist-left")
+    left = load_anatomy("wrist-left", installed_registry)
     assert left.side == "left"
     derived = derive_frame(
         {b.name: b.landmarks.centroid for b in left},
@@ -217,7 +217,7 @@ def test_the_radius_gives_the_forearm_axis(shipped_wrist):
     assert styloid[1] > lunate_fossa[1] + 15.0  # on the radial side
 
 
-def test_the_forearm_follows_its_shape_parameters(shipped_wrist):
+def test_the_forearm_follows_its_shape_parameters(shipped_wrist, installed_registry):
     from vsurgery_wrist.forearm import ForearmShape
 
     from vsurgery.anatomy import load_anatomy
@@ -226,7 +226,7 @@ def test_the_forearm_follows_its_shape_parameters(shipped_wrist):
     shape = ForearmShape(
         cartilage_mm=1.0, shaft_length_mm=40.0, spacing_mm=1.0, target_edge_mm=1.5
     )
-    wrist = load_anatomy("wrist", forearm_shape=shape)
+    wrist = load_anatomy("wrist", installed_registry, forearm_shape=shape)
     for carpal in ("scaphoid", "lunate"):
         joint = wrist.joint("radius", carpal)
         # Twice the cartilage; the coarse surface's chords cut up to 0.2 mm into the gap.

@@ -1,10 +1,10 @@
 """Load an anatomy from any source an installed importer accepts.
 
-``load_anatomy("wrist")`` gives the shipped wrist, ``load_anatomy("scans/patient7/")`` a
-folder of surface files, ``load_anatomy("hand.nii.gz", labels={...})`` a label map: the
-first importer whose `accepts` says yes reads it, or `importer=` names one. Importers are
-asked in the order of the hook call (plugins registered later first, so an installed
-importer is asked before the built-in ones; ``tryfirst``/``trylast`` move one).
+``load_anatomy("wrist", registry)`` gives the shipped wrist, ``load_anatomy("scans/patient7/",
+registry)`` a folder of surface files, ``load_anatomy("hand.nii.gz", registry, labels={...})``
+a label map: the first importer whose `accepts` says yes reads it, or `importer=` names one.
+Importers are asked in the order of the hook call (plugins registered later first, so an
+installed importer is asked before the built-in ones; ``tryfirst``/``trylast`` move one).
 """
 
 from __future__ import annotations
@@ -34,13 +34,12 @@ def find_importer(source: str | Path, registry: Registry, importer: str | None =
 
 def load_anatomy(
     source: str | Path,
-    registry: Registry | None = None,
+    registry: Registry,
     importer: str | None = None,
     **options: Any,
 ) -> Anatomy:
-    """Return the anatomy read from `source` by the importer that accepts it (or the one
-    called `importer`), with `options` passed to it."""
-    registry = registry or Registry()
+    """Return the anatomy read from `source` by the importer of `registry` that accepts it
+    (or the one called `importer`), with `options` passed to it."""
     chosen = find_importer(source, registry, importer)
     anatomy = chosen.load(source, **options)
     if not isinstance(anatomy, Anatomy):

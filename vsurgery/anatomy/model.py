@@ -5,7 +5,7 @@ frame, with its landmarks; the anatomical frame (distal, radial, dorsal; right o
 joints between the bones; provenance metadata and the import log. Every operation returns a
 new anatomy and leaves the old one as it was::
 
-    wrist = load_anatomy("wrist")
+    wrist = load_anatomy("wrist", registry)
     lunate = wrist.bone("lunate").landmarks.centroid
     moved = wrist.transform_bone("lunate", rotation_about(wrist.frame.radial, 10.0, lunate))
     without = moved.without_bone("scaphoid")          # its joints go with it

@@ -20,6 +20,7 @@ import trimesh
 from vsurgery.errors import InputError
 from vsurgery.geometry.boolean import staged_difference
 from vsurgery.geometry.collision import Collider, intersects, signed_distance
+from vsurgery.plugins.registry import Registry
 from vsurgery.plugins.types import ImplantFamily
 from vsurgery.surgery.construct import Construct
 from vsurgery.surgery.implant import Implant, Placement
@@ -33,20 +34,18 @@ def place_implant(
     placement: Mapping[str, Any] | None = None,
     ream: bool = True,
     drill: bool = True,
-    registry=None,
+    *,
+    registry: Registry,
 ) -> Construct:
     """Return the construct with the implant family `implant` placed and its bone work done.
 
     `parameters` are the family's (checked against its declarations); `placement`
     overrides its default placement (see `Placement.overridden`); `ream` and `drill` switch
-    the bone work off (to study an implant laid on intact bone).
+    the bone work off (to study an implant laid on intact bone); `registry` provides the
+    family.
     """
     if implant is None:
         raise InputError('place_implant: say which implant (implant = "dorsal-spider")')
-    if registry is None:
-        from vsurgery.plugins.registry import Registry
-
-        registry = Registry()
     family: ImplantFamily = registry.implant(implant)
     values = family.resolve(parameters)
     chosen = _placement(construct, family, values, dict(placement or {}))

@@ -3,7 +3,7 @@
 ::
 
     plan = SurgicalPlan.from_toml("docs/plans/fca-dorsal.toml")
-    construct = plan.run()                      # every step, then the checks
+    construct = plan.run(Registry())            # every step, then the checks
     print(construct.checks.format())
 
 A plan file names the anatomy (any SOURCE an importer reads, ``wrist`` for the shipped
@@ -27,12 +27,15 @@ import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from vsurgery.errors import InputError, VSurgeryError
 from vsurgery.surgery.cartilage import CartilageSpec
 from vsurgery.surgery.checks import CheckSettings, check_construct
 from vsurgery.surgery.construct import DEFAULT_CARTILAGE, Construct
+
+if TYPE_CHECKING:
+    from vsurgery.plugins.registry import Registry
 
 #: The ligament set a plan uses unless it says otherwise (``ligaments = "none"``: none).
 DEFAULT_LIGAMENTS = "wrist-carpal"
@@ -107,13 +110,11 @@ class SurgicalPlan:
         except InputError as exc:
             raise InputError(f"{where}: {exc}") from exc
 
-    def run(self, registry=None, check: bool = True) -> Construct:
+    def run(self, registry: Registry, check: bool = True) -> Construct:
         """Perform every step on the anatomy and return the construct; with `check`, run
         the checks and raise `CheckFailed` on a hard failure (the construct with its table
-        is on the error, as `error.construct`)."""
-        from vsurgery.plugins.registry import Registry
-
-        registry = registry or Registry()
+        is on the error, as `error.construct`). `registry` provides the anatomy's importer,
+        the ligament set and the steps."""
         steps = [(registry.step(s.step), s) for s in self._checked(registry)]
         construct = self.start(registry)
         for index, (descriptor, planned) in enumerate(steps, start=1):
@@ -135,7 +136,7 @@ class SurgicalPlan:
             raise error
         return construct
 
-    def start(self, registry) -> Construct:
+    def start(self, registry: Registry) -> Construct:
         """Return the pre-operative construct: the anatomy with cartilage and ligaments."""
         from vsurgery.anatomy import Anatomy, load_anatomy
 
@@ -147,7 +148,7 @@ class SurgicalPlan:
             ligaments = registry.ligament_set(self.ligaments).ligaments(anatomy)
         return Construct.from_anatomy(anatomy, self.cartilage, ligaments)
 
-    def _checked(self, registry) -> tuple[PlanStep, ...]:
+    def _checked(self, registry: Registry) -> tuple[PlanStep, ...]:
         """Return the steps after checking every name and parameter, naming the step."""
         for index, planned in enumerate(self.steps, start=1):
             try:
