@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -43,11 +44,14 @@ def test_plugins_lists_each_hook_with_distributions(capsys):
     for hook in (
         "vsurgery_importers",
         "vsurgery_implants",
+        "vsurgery_ligament_models",
+        "vsurgery_ligament_sets",
         "vsurgery_materials",
         "vsurgery_solvers",
         "vsurgery_reporters",
     ):
         assert hook in out
+    assert "wrist-carpal" in out.split("vsurgery_ligament_sets")[1].split("vsurgery_")[0]
     assert "dorsal-spider" in out and "(vsurgery-fca-plates 0.1.0)" in out
     assert "linear-elastic" in out and f"(vsurgery {__version__})" in out
 
@@ -59,6 +63,15 @@ def test_plugins_json_and_block(capsys):
     assert "dorsal-spider" not in names
     assert names["max-grip"]["distribution"] == "vsurgery-wrist"
     assert listing["failed"] == []
+
+
+def test_a_blocked_plugin_stays_out_of_a_plan(tmp_path, capsys):
+    # The CLI's one registry reaches the plan's anatomy: with the wrist plugin blocked, no
+    # importer reads "wrist".
+    plan = Path(__file__).parents[1] / "docs" / "plans" / "fca-dorsal.toml"
+    assert main(["--block", "wrist", "plan", str(plan), "--out", str(tmp_path / "out")]) == 2
+    assert "no importer reads 'wrist'" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
 
 
 def test_a_broken_plugin_is_listed_as_failed(make_distribution, capsys):

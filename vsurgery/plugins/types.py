@@ -1,9 +1,12 @@
 """Descriptors that plugins yield from the registration hooks.
 
 Each registration hook (`vsurgery.plugins.hookspec`) yields frozen dataclasses of one type
-from this module. A descriptor names a capability and carries the callable that provides it;
-the registry (`vsurgery.plugins.registry`) collects them, checks that names are unique, and
-hands them to the pipeline by name.
+from this module (`HOOK_TYPES`). A descriptor names a capability and carries the callables
+that provide it, each typed by a `Protocol` below that states its signature and return
+type; the registry (`vsurgery.plugins.registry`) collects them, checks that names are
+unique, and hands them to the pipeline by name. Parametrised descriptors declare their
+`Parameter`s (type, unit, default or required, bounds) and check a user's values with
+`resolve`.
 
 Names are lower-case words joined by hyphens (``dorsal-spider``, ``max-grip``), unique within
 one hook.

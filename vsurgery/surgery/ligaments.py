@@ -1,6 +1,6 @@
 """Ligaments attached to bones: two insertion areas, a stiffness and a constitutive model.
 
-A ligament set (a plugin of the ligament-models hook, `vsurgery.plugins.types.LigamentSet`)
+A ligament set (a plugin of the ligament-sets hook, `vsurgery.plugins.types.LigamentSet`)
 places its ligaments on an anatomy from the anatomical frame and the bones' surfaces, so
 that they follow the patient's bones rather than fixed coordinates:
 
