@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 
+from vsurgery import __version__
 from vsurgery.errors import PluginError, UnknownNameError
 from vsurgery.plugins.manager import get_plugin_manager
 from vsurgery.plugins.registry import Registry
@@ -224,3 +225,20 @@ def test_importers_are_asked_in_pluggy_order(make_distribution, tmp_path, order,
     first = names.index("any-source") < names.index("surface-folder")
     assert first is not bool(order)
     assert registry.names(Importer) == sorted(names)
+
+
+def test_a_plugin_that_imports_a_built_in_hook_is_a_duplicate_naming_both(make_distribution):
+    # pluggy registers every hook function a module holds, imported ones too.
+    make_distribution(
+        "copycat",
+        "1.0",
+        {"copycat": "copycat_mod"},
+        {"copycat_mod": "from vsurgery.fe.materials import vsurgery_materials\n"},
+    )
+    registry = Registry(get_plugin_manager(autoload=True))
+    with pytest.raises(PluginError) as caught:
+        registry.names(MaterialModel)
+    message = str(caught.value)
+    assert "two plugins provide the material model 'linear-elastic'" in message
+    assert "'copycat' (copycat 1.0)" in message
+    assert f"'vsurgery.fe.materials' (vsurgery {__version__})" in message

@@ -23,6 +23,7 @@ implementations one by one through a subset hook caller runs every wrapper once 
 
 from __future__ import annotations
 
+import copy
 import importlib
 import logging
 import os
@@ -139,6 +140,10 @@ class PluginManager(pluggy.PluginManager):
                         f"{where} yielded {type(descriptor).__name__} from {hook}; "
                         f"expected {kind.__name__}"
                     )
+            # A fresh object per yield: a plugin that imports another's hook function
+            # yields the same objects, and each must still be told whose it is.
+            yielded = [copy.copy(descriptor) for descriptor in yielded]
+            for descriptor in yielded:
                 self._remember(descriptor, impl.plugin_name)
             return yielded
 
