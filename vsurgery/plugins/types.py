@@ -173,11 +173,15 @@ class Parametrised(Descriptor):
 
 
 # -- what each descriptor's callables take and return -------------------------------------
+# vsurgery calls them with the positional arguments shown and the descriptor's resolved
+# parameters (or a material's constants, an importer's options) as keywords; the trailing
+# ``*args: Any, **parameters: Any`` lets a type checker accept any such keywords, as the
+# parameters are declared at run time.
 class LoadAnatomy(Protocol):
     """Read `source` (a path, or a shipped name such as ``wrist``) into an `Anatomy`, with
     the importer's own `options` (``units``, ``side``, ``labels``, ...)."""
 
-    def __call__(self, source: str | Path, /, **options: Any) -> Anatomy: ...
+    def __call__(self, source: str | Path, /, *args: Any, **options: Any) -> Anatomy: ...
 
 
 class AcceptsSource(Protocol):
@@ -189,14 +193,14 @@ class AcceptsSource(Protocol):
 class PlaceImplant(Protocol):
     """Propose the family's default placement on `construct`."""
 
-    def __call__(self, construct: Construct, /, **parameters: Any) -> Placement: ...
+    def __call__(self, construct: Construct, /, *args: Any, **parameters: Any) -> Placement: ...
 
 
 class BuildImplant(Protocol):
     """Build the plate, screws and reamers at `placement` on `construct`."""
 
     def __call__(
-        self, construct: Construct, placement: Placement, /, **parameters: Any
+        self, construct: Construct, placement: Placement, /, *args: Any, **parameters: Any
     ) -> Implant: ...
 
 
@@ -204,7 +208,7 @@ class LigamentForce(Protocol):
     """Return the force (n,) N, positive in tension, at elongations `stretch_mm` (n,) mm
     beyond the slack length."""
 
-    def __call__(self, stretch_mm: np.ndarray, /, **parameters: Any) -> np.ndarray: ...
+    def __call__(self, stretch_mm: np.ndarray, /, *args: Any, **parameters: Any) -> np.ndarray: ...
 
 
 class PlaceLigaments(Protocol):
@@ -216,26 +220,28 @@ class PlaceLigaments(Protocol):
 class ApplyLoadCase(Protocol):
     """Return `model` with the load case's loads, boundary conditions and pose added."""
 
-    def __call__(self, model: FEModel, anatomy: Anatomy, /, **parameters: Any) -> FEModel: ...
+    def __call__(
+        self, model: FEModel, anatomy: Anatomy, /, *args: Any, **parameters: Any
+    ) -> FEModel: ...
 
 
 class CheckConstants(Protocol):
     """Raise `InputError` unless the constants (by parameter name) are admissible."""
 
-    def __call__(self, **constants: float) -> None: ...
+    def __call__(self, *args: Any, **constants: Any) -> None: ...
 
 
 class ApplyStep(Protocol):
     """Return the construct after the step (and record what the step did on it)."""
 
-    def __call__(self, construct: Construct, /, **parameters: Any) -> Construct: ...
+    def __call__(self, construct: Construct, /, *args: Any, **parameters: Any) -> Construct: ...
 
 
 class Solve(Protocol):
-    """Solve `model` and return its `Solution`. vsurgery passes the `registry` the model's
-    material models are looked up in; `options` are the back end's own."""
+    """Solve `model` and return its `Solution`, the model's material models looked up in
+    `registry`. A back end may take options of its own as further keywords."""
 
-    def __call__(self, model: FEModel, /, *, registry: Registry, **options: Any) -> Solution: ...
+    def __call__(self, model: FEModel, /, *, registry: Registry) -> Solution: ...
 
 
 class Unavailable(Protocol):
