@@ -108,15 +108,13 @@ class PluginManager(pluggy.PluginManager):
         firstresult: bool,
     ) -> object:
         if hook_name in HOOK_TYPES:
-            methods = [
-                m
-                if m.hookwrapper
-                else self._claiming(m)
-                if m.wrapper
-                else self._listing(hook_name, m)
-                for m in methods
-            ]
+            methods = [self._watched(hook_name, m) for m in methods]
         return super()._hookexec(hook_name, methods, kwargs, firstresult)
+
+    def _watched(self, hook: str, impl: pluggy.HookImpl) -> pluggy.HookImpl:
+        if impl.hookwrapper:  # old-style: what it forces into the result cannot be seen
+            return impl
+        return self._claiming(impl) if impl.wrapper else self._listing(hook, impl)
 
     def _remember(self, descriptor: object, plugin: str) -> None:
         self._yielded_by[id(descriptor)] = (descriptor, plugin)
