@@ -105,8 +105,11 @@ def test_values_of_every_type_pass_as_given():
 @pytest.mark.parametrize(
     ("declare", "message"),
     [
-        (lambda: Parameter(name="side", default="right"), r"the default of .*expected a number"),
-        (lambda: Parameter(name="n", type=int, default=5, maximum=4), "is above 4"),
+        (
+            lambda: Parameter(name="side", default="right"),
+            r"parameter 'side': its default is 'right'; expected a number",
+        ),
+        (lambda: Parameter(name="n", type=int, default=5, maximum=4), "default = 5 - is above 4"),
         (lambda: Parameter(name="bone", type=str, required=True, default="x"), "no default"),
         (lambda: Parameter(name="side", choices=("left", "right")), "choices need type=str"),
         (lambda: Parameter(name="bone", type=str, minimum=0.0), "bounds need type=float"),

@@ -86,38 +86,40 @@ class Parameter:
             raise ValueError(f"{where}: bounds need type=float or int")
         if self.required and self.default is not None:
             raise ValueError(f"{where}: a required parameter has no default")
-        if self.default is not None:
-            try:
-                self.check(self.default, "its declaration")
-            except InputError as exc:
-                raise ValueError(f"the default of {exc}") from None
+        problem = None if self.default is None else self._problem(self.default)
+        if problem:
+            raise ValueError(f"{where}: its default {problem}")
 
     def check(self, value: Any, owner: str) -> Any:
         """Return `value` if it is valid for this parameter, else raise `InputError`.
 
         `owner` names the plugin the parameter belongs to, for the message.
         """
-        where = f"{owner}: parameter {self.name!r}"
+        problem = self._problem(value)
+        if problem:
+            raise InputError(f"{owner}: parameter {self.name!r} {problem}")
+        return value
+
+    def _problem(self, value: Any) -> str | None:
+        """Say what is wrong with `value` (``is 'a lot'; expected a number in N``), or None."""
         if self.type in (float, int):
             numbers = int if self.type is int else int | float
             if isinstance(value, bool) or not isinstance(value, numbers):
-                raise InputError(
-                    f"{where} is {value!r}; expected {PARAMETER_TYPES[self.type]} in {self.unit}"
-                )
+                return f"is {value!r}; expected {PARAMETER_TYPES[self.type]} in {self.unit}"
             if not math.isfinite(value):
-                raise InputError(f"{where} is {value!r}; expected a finite number")
+                return f"is {value!r}; expected a finite number"
             if self.minimum is not None and value < self.minimum:
-                raise InputError(f"{where} = {value} {self.unit} is below {self.minimum}")
+                return f"= {value} {self.unit} is below {self.minimum}"
             if self.maximum is not None and value > self.maximum:
-                raise InputError(f"{where} = {value} {self.unit} is above {self.maximum}")
-            return value
+                return f"= {value} {self.unit} is above {self.maximum}"
+            return None
         if self.choices:
             if value not in self.choices:
-                raise InputError(f"{where} is {value!r}; expected one of {list(self.choices)}")
-            return value
+                return f"is {value!r}; expected one of {list(self.choices)}"
+            return None
         if not _is_a(value, self.type):
-            raise InputError(f"{where} is {value!r}; expected {PARAMETER_TYPES[self.type]}")
-        return value
+            return f"is {value!r}; expected {PARAMETER_TYPES[self.type]}"
+        return None
 
 
 def _is_a(value: Any, kind: type) -> bool:
