@@ -86,7 +86,9 @@ def _check_binary_stl_size(path: Path) -> None:
     if head[:5].lower() == b"solid" and _looks_like_text(path):
         return
     if len(head) < 84:
-        raise AnatomyError(f"{path}: a binary STL of {size} bytes, shorter than its 84-byte header")
+        raise AnatomyError(
+            f"{path}: a binary STL of {size} bytes, shorter than its 84-byte header"
+        )
     triangles = int.from_bytes(head[80:84], "little")
     expected = 84 + 50 * triangles
     if size != expected:
