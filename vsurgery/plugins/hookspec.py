@@ -25,6 +25,7 @@ import pluggy
 from vsurgery.plugins.types import (
     ImplantFamily,
     Importer,
+    JointModel,
     LigamentModel,
     LigamentSet,
     LoadCase,
@@ -116,15 +117,41 @@ def vsurgery_ligament_sets() -> Iterable[LigamentSet]:
 def vsurgery_load_cases() -> Iterable[LoadCase]:
     """Yield the load cases (tasks) this plugin provides.
 
-    Called when a study builds the FE model of a construct under a named load case. Each
-    `LoadCase` adds its loads, boundary conditions and pose to the model.
+    Called when the FE model of a construct is built under a named load case
+    (``vsurgery model SOURCE --load-case NAME``, `vsurgery.model.build.build_model`). Each
+    `LoadCase` may pose the construct (a rigid motion per bone) and then adds its boundary
+    conditions and loads through the model builder, by bone, landmark, axis and patch.
 
     Example::
 
         @vsurgery.hookimpl
         def vsurgery_load_cases():
-            yield LoadCase(name="max-grip", description="maximum-strength grip, neutral",
-                           apply=apply_max_grip)
+            yield LoadCase(name="key-pinch", description="key pinch, wrist neutral",
+                           parameters=(Parameter(name="force", default=50.0, unit="N",
+                                                 minimum=0.0),),
+                           apply=apply_key_pinch)
+
+        def apply_key_pinch(builder, force):
+            builder.fix(builder.end_nodes("radius", "proximal", 3.0))
+            mc2 = builder.end_nodes("mc2", "distal", 5.0)
+            builder.force("mc2-pinch", mc2, -force * builder.axis("mc2"))
+    """
+
+
+@hookspec
+def vsurgery_joint_models() -> Iterable[JointModel]:
+    """Yield the joint models (how the joints of a region are modelled) this plugin provides.
+
+    Called when the FE model of a construct is built: the joint model of the anatomy's
+    region says which joints are in contact, tied, fused or springs, and adds what the
+    anatomy needs besides (rigid connectors, springs where a bone was excised).
+
+    Example::
+
+        @vsurgery.hookimpl
+        def vsurgery_joint_models():
+            yield JointModel(name="knee-joints", description="tibiofemoral contact",
+                             region="knee", treat=lambda joint, construct: None)
     """
 
 

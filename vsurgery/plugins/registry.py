@@ -26,6 +26,7 @@ from vsurgery.plugins.types import (
     Descriptor,
     ImplantFamily,
     Importer,
+    JointModel,
     LigamentModel,
     LigamentSet,
     LoadCase,
@@ -44,6 +45,7 @@ KIND_NAMES: dict[type[Descriptor], str] = {
     LigamentModel: "ligament model",
     LigamentSet: "ligament set",
     LoadCase: "load case",
+    JointModel: "joint model",
     MaterialModel: "material model",
     SurgicalStep: "surgical step",
     Solver: "solver",
@@ -87,6 +89,10 @@ class Registry:
     def load_case(self, name: str) -> LoadCase:
         """Return the load case called `name`."""
         return self.get(LoadCase, name)
+
+    def joint_model(self, name: str) -> JointModel:
+        """Return the joint model called `name`."""
+        return self.get(JointModel, name)
 
     def material_model(self, name: str) -> MaterialModel:
         """Return the material model called `name`."""

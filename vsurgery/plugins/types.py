@@ -27,8 +27,10 @@ if TYPE_CHECKING:  # the types the callables take and return, never imported at 
 
     import numpy as np
 
+    from vsurgery.anatomy.joints import Joint
     from vsurgery.anatomy.model import Anatomy
     from vsurgery.fe.model import FEModel
+    from vsurgery.model.builder import ModelBuilder
     from vsurgery.plugins.registry import Registry
     from vsurgery.solvers.solution import Solution
     from vsurgery.surgery.construct import Construct
@@ -219,12 +221,38 @@ class PlaceLigaments(Protocol):
     def __call__(self, anatomy: Anatomy, /) -> Sequence[Ligament]: ...
 
 
-class ApplyLoadCase(Protocol):
-    """Return `model` with the load case's loads, boundary conditions and pose added."""
+class PoseConstruct(Protocol):
+    """Return the rigid motions (4, 4) by bone name that put `construct` in the task's pose
+    (bones left out stay where they are); everything a bone carries moves with it."""
 
     def __call__(
-        self, model: FEModel, anatomy: Anatomy, /, *args: Any, **parameters: Any
-    ) -> FEModel: ...
+        self, construct: Construct, /, *args: Any, **parameters: Any
+    ) -> Mapping[str, np.ndarray]: ...
+
+
+class ApplyLoadCase(Protocol):
+    """Add the task's boundary conditions and loads through `builder`
+    (`vsurgery.model.builder.ModelBuilder`), which names bones, landmarks, axes and
+    surface patches of the posed construct, never node numbers."""
+
+    def __call__(self, builder: ModelBuilder, /, *args: Any, **parameters: Any) -> None: ...
+
+
+class TreatJoint(Protocol):
+    """Return how `joint` of `construct` is modelled (one of
+    `vsurgery.model.joints.TREATMENTS`), or None for the default."""
+
+    def __call__(
+        self, joint: Joint, construct: Construct, /, *args: Any, **parameters: Any
+    ) -> str | None: ...
+
+
+class AddJointParts(Protocol):
+    """Add what the region's anatomy needs beyond its joints' treatments (ligaments as
+    rigid connectors, springs where a bone was excised) through `builder`; return what
+    model.json should say of them."""
+
+    def __call__(self, builder: ModelBuilder, /, *args: Any, **parameters: Any) -> Any: ...
 
 
 class CheckConstants(Protocol):
@@ -339,10 +367,37 @@ class LigamentSet(Descriptor):
 
 @dataclass(frozen=True, kw_only=True)
 class LoadCase(Parametrised):
-    """A task the construct must bear: `apply(model, anatomy, **parameters)` adds its loads,
-    boundary conditions and pose to an FE model and returns the new model."""
+    """A task the construct must bear.
+
+    `pose(construct, **parameters)` (optional) returns a rigid motion (4, 4) per bone that
+    puts the construct in the task's pose (the wrist extended 30 deg for a push-up);
+    the bones are meshed where the surgery left them and then moved, so a pose costs no
+    meshing. `apply(builder, **parameters)` then adds the boundary conditions and loads
+    through the model builder of the posed construct (`vsurgery.model.builder`): by bone,
+    landmark, axis and surface patch. A load on a bone the construct lacks, an unknown
+    landmark or a parameter out of range is a clear error.
+    """
 
     apply: ApplyLoadCase = field(repr=False)
+    pose: PoseConstruct | None = field(repr=False, default=None)
+
+
+@dataclass(frozen=True, kw_only=True)
+class JointModel(Parametrised):
+    """How the joints of an anatomical `region` are modelled in an FE model.
+
+    `treat(joint, construct, **parameters)` returns a joint's treatment (``contact``,
+    ``tie``, ``fused``, ``springs``, ``none``; `vsurgery.model.joints`) or None for the
+    default (contact between cartilage layers of a joint that moves, a tie across a fused
+    one). `extras(builder, **parameters)` (optional) adds what the anatomy needs besides
+    (the wrist's TFCC springs, its collateral ligaments as rigid connectors, springs in
+    the space of an excised scaphoid). A model whose anatomy's ``region`` metadata is
+    `region` uses it unless told otherwise.
+    """
+
+    region: str
+    treat: TreatJoint = field(repr=False)
+    extras: AddJointParts | None = field(repr=False, default=None)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -405,6 +460,7 @@ HOOK_TYPES: dict[str, type[Descriptor]] = {
     "vsurgery_ligament_models": LigamentModel,
     "vsurgery_ligament_sets": LigamentSet,
     "vsurgery_load_cases": LoadCase,
+    "vsurgery_joint_models": JointModel,
     "vsurgery_materials": MaterialModel,
     "vsurgery_steps": SurgicalStep,
     "vsurgery_solvers": Solver,
