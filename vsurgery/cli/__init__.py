@@ -22,6 +22,7 @@ COMMANDS: tuple[str, ...] = (
     "vsurgery.cli.plugins",
     "vsurgery.cli.anatomy",
     "vsurgery.cli.plan",
+    "vsurgery.cli.model",
     "vsurgery.cli.solve",
 )
 

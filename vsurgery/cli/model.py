@@ -1,0 +1,136 @@
+"""``vsurgery model SOURCE --load-case NAME --out DIR``: the FE model of a construct.
+
+    vsurgery model docs/plans/fca-dorsal.toml --load-case max-grip --out out/dorsal-grip
+    vsurgery model wrist --load-case push-up --out out/healthy-push-up --mesh-size 2.5
+
+SOURCE is a surgical plan (a ``.toml`` file: the construct it makes) or an anatomy source
+(``wrist``, a folder of surfaces, a label map: the healthy construct, with the default
+cartilage and ligaments). Writes into DIR, atomically: ``model.inp`` (an Abaqus/CalculiX
+deck that ``ccx`` runs), ``model.vtu`` (the mesh, with part, region and material codes as
+cell data, named in model.json) and ``model.json`` (`vsurgery.model.summary`).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``model`` subcommand."""
+    parser = subparsers.add_parser(
+        "model",
+        help="build the FE model of a construct under a load case",
+        description="Build the finite-element model of the construct that SOURCE makes (a "
+        "plan .toml, or an anatomy source such as 'wrist' for the healthy construct) under "
+        "a registered load case, and write model.inp (CalculiX/Abaqus deck), model.vtu "
+        "(mesh with part, region and material as cell data) and model.json (every part, "
+        "spring set, tie, contact pair, connector, boundary condition and load by name). "
+        "Units: mm, N, MPa.",
+    )
+    parser.add_argument("source", help="a plan (.toml) or an anatomy source ('wrist', a folder)")
+    parser.add_argument(
+        "--load-case", required=True, metavar="NAME", help="a load case (`vsurgery plugins`)"
+    )
+    parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder")
+    parser.add_argument(
+        "--mesh-size",
+        type=float,
+        default=1.8,
+        metavar="H",
+        help="the longest element edge of the bones, mm (default 1.8, the study's)",
+    )
+    parser.add_argument(
+        "--implant-mesh-size",
+        type=float,
+        default=None,
+        metavar="H",
+        help="the longest element edge of plates and screws, mm (default 0.8, or H if smaller)",
+    )
+    parser.add_argument(
+        "--envelope",
+        type=float,
+        default=0.1,
+        metavar="MM",
+        help="how far meshed surfaces may lie from the construct's, mm (default 0.1)",
+    )
+    parser.add_argument(
+        "--cartilage-material",
+        choices=("table-1", "eq-1"),
+        default="table-1",
+        help="the cartilage's constants: the study's Table 1 (default) or its Eq. 1",
+    )
+    parser.add_argument(
+        "--parameter",
+        "-p",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="a load case parameter (repeatable): -p extension=20",
+    )
+    parser.set_defaults(run=run)
+
+
+def parse_parameters(pairs: list[str]) -> dict[str, object]:
+    """Return NAME=VALUE pairs as a table, the values read as TOML values (numbers,
+    booleans, quoted text) or else as text."""
+    import tomllib
+
+    from vsurgery.errors import InputError
+
+    out: dict[str, object] = {}
+    for pair in pairs:
+        name, sep, value = pair.partition("=")
+        if not sep or not name.strip():
+            raise InputError(f"--parameter {pair!r}: expected NAME=VALUE")
+        try:
+            out[name.strip()] = tomllib.loads(f"v = {value}")["v"]
+        except tomllib.TOMLDecodeError:
+            out[name.strip()] = value
+    return out
+
+
+def construct_of(source: str, registry):
+    """Return the checked construct of SOURCE (a plan file or an anatomy source) and the
+    plan as plain data."""
+    from vsurgery.surgery.plan import SurgicalPlan
+
+    if source.endswith(".toml"):
+        plan = SurgicalPlan.from_toml(source)
+    else:
+        plan = SurgicalPlan(anatomy=source, steps=(), name="healthy")
+    return plan.run(registry), plan.to_dict()
+
+
+def run(args: argparse.Namespace) -> int:
+    """Build the model and write its files; return 0."""
+    from vsurgery.cli import registry_from
+    from vsurgery.model.build import ModelSettings
+    from vsurgery.model.materials import MaterialLibrary
+    from vsurgery.model.output import build_and_write
+
+    implant = args.implant_mesh_size
+    if implant is None:
+        implant = min(0.8, args.mesh_size)
+    settings = ModelSettings(
+        mesh_size=args.mesh_size,
+        implant_mesh_size=implant,
+        envelope=args.envelope,
+        materials=MaterialLibrary.study(args.cartilage_material),
+    )
+    registry = registry_from(args)
+    parameters = parse_parameters(args.parameter)
+    # Names first: an unknown load case or parameter is said before any meshing.
+    registry.load_case(args.load_case).resolve(parameters)
+    construct, plan = construct_of(args.source, registry)
+    built = build_and_write(
+        construct, registry, args.load_case, parameters, settings, args.out, source=plan
+    )
+    totals = built.model
+    print(
+        f"{args.load_case} on {plan.get('name') or args.source}: {totals.n_elements} elements, "
+        f"{totals.n_nodes} nodes, {len(totals.springs)} spring sets, {len(totals.ties)} ties, "
+        f"{len(totals.contacts)} contact pairs; meshed in {built.seconds['mesh']:.1f} s"
+    )
+    print(f"wrote {args.out / 'model.inp'}, model.vtu and model.json")
+    return 0

@@ -1,0 +1,304 @@
+"""Build the FE model of a construct under a load case.
+
+    built = build_model(construct, registry, load_case="max-grip")
+    write_deck(built.model), built.summary  # model.inp, model.json
+
+The stages, each named in `BuiltModel.seconds`:
+
+1. *treat*: how each joint is modelled (`vsurgery.model.joints`), from the joint model of
+   the construct's region (a `JointModel` plugin) and the defaults;
+2. *mesh*: every bone (cortical shell, cancellous core), plate and screw in quadratic
+   tetrahedra with no edge longer than the mesh size (`vsurgery.model.parts`, cached), and
+   every cartilage layer of a joint modelled by contact or a tie as quadratic wedges on its
+   bone's own surface (`vsurgery.model.cartilage`);
+3. *pose*: the bones moved into the load case's pose (a rigid motion per bone: the wrist
+   extended for a push-up), everything attached moving with them, so that what follows
+   sees the bones as they will be loaded;
+4. *interactions*: joints, implants (`vsurgery.model.implants`), and what the joint
+   model adds;
+5. *ligaments*: springs over the bones (`vsurgery.model.ligaments`);
+6. *load*: the load case's boundary conditions and loads, named by bones, landmarks, axes
+   and patches (`ModelBuilder`);
+7. *check*: element quality of every part (`vsurgery.model.quality`).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from vsurgery.errors import InputError, ModelError
+from vsurgery.fe.materials import material_models
+from vsurgery.fe.model import FEModel, Step
+from vsurgery.model.builder import ModelBuilder
+from vsurgery.model.cartilage import assign_faces, mesh_layer
+from vsurgery.model.implants import BOND_MM, ImplantSettings, model_implant, screw_body
+from vsurgery.model.joints import CONTACT, TIE, JointSettings, model_joint, treatments
+from vsurgery.model.ligaments import SPRINGS_PER_LIGAMENT, add_ligament
+from vsurgery.model.materials import CARTILAGE_E, MaterialLibrary
+from vsurgery.model.parts import MeshedPart, mesh_bone, mesh_solid
+
+#: The mesh sizes a model may be built at, mm: below, a wrist has millions of elements;
+#: above, a 2.6 mm cortex has no element through it.
+MESH_SIZE_RANGE = (0.5, 5.0)
+
+
+@dataclass(frozen=True)
+class ModelSettings:
+    """How a construct becomes an FE model (mm, MPa).
+
+    mesh_size : the longest element edge of the bones, mm (the study: 1.8)
+    implant_mesh_size : the longest element edge of plates and screws, mm (a 2.4 mm screw
+        and a 1.5 mm plate need a finer mesh than the bones to bend)
+    envelope : how far the meshed surfaces may lie from the construct's, mm
+    cortex : the cortical shell's thickness, mm (the study: 2.6)
+    cartilage_rows : rows of wedges through a cartilage layer's thickness
+    springs_per_ligament : parallel springs each ligament is spread over
+    materials : the material of each tissue (`MaterialLibrary`)
+    joints : contact and tie settings of the joints (`JointSettings`)
+    implants : the plate-bone contact (`ImplantSettings`)
+    joint_model : the name of the `JointModel` plugin to use; "auto" takes the one whose
+        region is the anatomy's (none found: the defaults alone), "none" none
+    """
+
+    mesh_size: float = 1.8
+    implant_mesh_size: float = 0.8
+    envelope: float = 0.1
+    cortex: float = 2.6
+    cartilage_rows: int = 2
+    springs_per_ligament: int = SPRINGS_PER_LIGAMENT
+    materials: MaterialLibrary = field(default_factory=MaterialLibrary.study)
+    joints: JointSettings = field(default_factory=JointSettings)
+    implants: ImplantSettings = field(default_factory=ImplantSettings)
+    joint_model: str = "auto"
+
+    def __post_init__(self) -> None:
+        lo, hi = MESH_SIZE_RANGE
+        for name in ("mesh_size", "implant_mesh_size"):
+            value = getattr(self, name)
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, int | float)
+                or not lo <= value <= hi
+            ):
+                raise InputError(
+                    f"{name.replace('_', ' ')} {value!r} mm is outside [{lo}, {hi}] mm"
+                )
+        if not 0.01 <= self.envelope <= 0.5 * self.mesh_size:
+            raise InputError(
+                f"envelope {self.envelope} mm: expected 0.01 mm to half the mesh size"
+            )
+        if not 0.5 <= self.cortex <= 5.0:
+            raise InputError(f"cortex {self.cortex} mm: expected 0.5 to 5 mm")
+        if not 1 <= self.cartilage_rows <= 6:
+            raise InputError(f"cartilage rows {self.cartilage_rows}: expected 1 to 6")
+        if not 1 <= self.springs_per_ligament <= 20:
+            raise InputError(f"springs per ligament {self.springs_per_ligament}: expected 1 to 20")
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the settings as plain data (for model.json)."""
+        return {
+            "mesh_size_mm": self.mesh_size,
+            "implant_mesh_size_mm": self.implant_mesh_size,
+            "envelope_mm": self.envelope,
+            "cortex_mm": self.cortex,
+            "cartilage_rows": self.cartilage_rows,
+            "springs_per_ligament": self.springs_per_ligament,
+            "joints": self.joints.__dict__,
+            "implants": self.implants.__dict__,
+            "joint_model": self.joint_model,
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class BuiltModel:
+    """An FE model with what it is made of: the builder (bodies, named things), the
+    settings, the load case and its parameters, the constitutive model of each material
+    (`vsurgery.fe.materials.material_models`), and the seconds of each stage."""
+
+    model: FEModel
+    builder: ModelBuilder
+    settings: ModelSettings
+    load_case: str
+    parameters: Mapping[str, Any]
+    treatments: Mapping[str, str]
+    joint_model: str | None
+    records: Mapping[str, Any]
+    materials: Mapping[str, Any]
+    seconds: Mapping[str, float]
+
+
+def find_joint_model(registry: Any, construct, name: str):
+    """Return the `JointModel` plugin called `name`; for "auto", the one whose region is
+    the construct's anatomy's (its ``region`` metadata), or None; "none": None."""
+    if name == "none":
+        return None
+    if name != "auto":
+        return registry.joint_model(name)
+    from vsurgery.plugins.types import JointModel
+
+    region = construct.anatomy.metadata.get("region")
+    matches = [d for d in registry.descriptors(JointModel) if d.region == region]
+    return matches[0] if region and matches else None
+
+
+def build_model(
+    construct,
+    registry: Any,
+    load_case: str,
+    parameters: Mapping[str, Any] | None = None,
+    settings: ModelSettings | None = None,
+    heading: str = "",
+) -> BuiltModel:
+    """Return the FE model of `construct` under the registered load case `load_case` with
+    its `parameters` (see the module)."""
+    settings = settings or ModelSettings()
+    seconds: dict[str, float] = {}
+    clock = time.perf_counter()
+
+    def lap(stage: str) -> None:
+        nonlocal clock
+        now = time.perf_counter()
+        seconds[stage] = seconds.get(stage, 0.0) + now - clock
+        clock = now
+
+    case = registry.load_case(load_case)
+    values = case.resolve(parameters or {})
+    joint_model = find_joint_model(registry, construct, settings.joint_model)
+    joint_values = joint_model.resolve({}) if joint_model is not None else {}
+    pose = dict(case.pose(construct, **values)) if case.pose is not None else {}
+    unknown = sorted(set(pose) - set(construct.bones))
+    if unknown:
+        raise ModelError(f"load case {load_case!r} poses bones not in the construct: {unknown}")
+    treated = treatments(construct, joint_model, joint_values)
+    lap("treat")
+
+    builder = ModelBuilder(construct, settings.materials.materials)
+    for bone, surface in construct.bones.items():
+        part = mesh_bone(
+            bone,
+            surface,
+            construct.original(bone),
+            settings.mesh_size,
+            settings.envelope,
+            settings.cortex,
+        )
+        builder.add_part(part, bone)
+    for implant in construct.implants:
+        anchor = implant.seat_bones[0] if implant.seat_bones else ""
+        builder.add_part(_solid(implant.family, "plate", implant.plate, settings), anchor)
+        for screw in implant.screws:
+            builder.add_part(
+                _solid(screw_body(implant, screw), "screw", screw.solid(), settings), anchor
+            )
+    layers_meshed = _mesh_cartilage(builder, construct, treated, settings)
+    lap("mesh")
+
+    for bone, transform in pose.items():
+        builder.move(bone, np.asarray(transform, dtype=np.float64))
+    lap("pose")
+
+    records: dict[str, Any] = {"joints": [], "ligaments": [], "implants": [], "extras": None}
+    joints = {j.name: j for j in construct.anatomy.joints}
+    for name, treatment in treated.items():
+        record = model_joint(builder, joints[name], treatment, settings.joints, CARTILAGE_E)
+        if record is not None:
+            records["joints"].append(record)
+    for implant in construct.implants:
+        # A screw is bonded where it lies within the bone's meshing envelope of it.
+        bond = max(BOND_MM, settings.envelope + 0.15)
+        records["implants"].append(model_implant(builder, implant, settings.implants, bond))
+    if joint_model is not None and joint_model.extras is not None:
+        records["extras"] = joint_model.extras(builder, **joint_values)
+    records["cartilage"] = layers_meshed
+    lap("interactions")
+
+    for ligament in construct.ligaments:
+        if all(b in builder.bodies for b in ligament.bones):
+            records["ligaments"].append(
+                add_ligament(builder, ligament, registry, settings.springs_per_ligament)
+            )
+    lap("ligaments")
+
+    case.apply(builder, **values)
+    if not builder.boundaries:
+        raise ModelError(f"load case {load_case!r} holds nothing: the model would float")
+    step = Step(
+        name=load_case,
+        nlgeom=True,
+        time=1.0,
+        initial_increment=0.1,
+        minimum_increment=1e-5,
+        maximum_increment=0.25,
+        max_increments=400,
+    )
+    model = builder.model(step, heading or f"vsurgery: {load_case}")
+    materials = material_models(model, registry)  # a plugin's constants, checked here
+    lap("load")
+    return BuiltModel(
+        model=model,
+        builder=builder,
+        settings=settings,
+        load_case=load_case,
+        parameters=values,
+        treatments=treated,
+        joint_model=None if joint_model is None else joint_model.name,
+        records=records,
+        materials=materials,
+        seconds=seconds,
+    )
+
+
+def _solid(name: str, kind: str, surface, settings: ModelSettings) -> MeshedPart:
+    size = settings.implant_mesh_size
+    return mesh_solid(name, kind, surface, size, min(settings.envelope, 0.25 * size))
+
+
+def _mesh_cartilage(builder: ModelBuilder, construct, treated, settings) -> list[dict]:
+    """Mesh the cartilage layers of the joints modelled by contact or a tie; return what
+    model.json says of each."""
+    out = []
+    for bone in construct.bones:
+        layers = [
+            layer
+            for layer in construct.cartilage_of(bone)
+            if layer.facing in construct.bones and treated.get(layer.joint) in (CONTACT, TIE)
+        ]
+        if not layers:
+            continue
+        part = builder.parts[bone]
+        for layer, faces in zip(layers, assign_faces(part, layers), strict=True):
+            mesh = mesh_layer(part, layer, faces, settings.cartilage_rows)
+            if mesh is None:  # a joint the mesh is too coarse to see: its bone stands in
+                out.append(
+                    {
+                        "name": f"{layer.bone}-cartilage-{layer.facing}",
+                        "joint": layer.joint,
+                        "bone": layer.bone,
+                        "wedges": 0,
+                        "note": "smaller than an element of the bone's mesh: not meshed",
+                    }
+                )
+                continue
+            builder.add_cartilage(mesh)
+            out.append(
+                {
+                    "name": mesh.name,
+                    "joint": layer.joint,
+                    "bone": layer.bone,
+                    "wedges": len(mesh.elements),
+                    "area_mm2": round(mesh.area, 2),
+                    "construct_area_mm2": round(layer.area, 2),
+                    "mean_thickness_mm": round(mesh.mean_thickness, 3),
+                    "faces_left_out_folded": mesh.dropped_faces,
+                }
+            )
+    return out
+
+
+def _part_of(builder: ModelBuilder, bone: str) -> MeshedPart:
+    return builder.parts[bone]

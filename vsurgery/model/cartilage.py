@@ -1,0 +1,225 @@
+"""Cartilage layers as quadratic wedges (C3D15) on a meshed bone's own surface.
+
+Each `vsurgery.surgery.cartilage.CartilageLayer` of a construct covers a patch of its bone.
+The FE layer is extruded from the faces of the meshed bone's boundary that lie on that patch
+(a face belongs to it when its centre lies within `ON_PATCH_MM` of the layer's base and it
+faces the same way), along the layer's own smoothed directions and by its thickness, both
+interpolated at each surface node from the base. The bottom nodes *are* the bone's surface
+nodes (corners and mid-sides), so the layer is bonded to its bone with no tie; `layers`
+rows of wedges go through the thickness, each row a quadratic wedge per face (corner
+columns get a node at every half level, the mid-side nodes of the faces at every level).
+
+A face lies in one layer only (the nearest base, where two patches of one bone meet), and
+the layers of one bone share only the bone's nodes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+
+from vsurgery.errors import ModelError
+from vsurgery.fe.elements import ELEMENT_TYPES
+from vsurgery.fe.meshes import element_volumes
+from vsurgery.geometry.collision import closest_points
+from vsurgery.model.parts import MeshedPart
+from vsurgery.model.quality import element_jacobians
+from vsurgery.surgery.cartilage import CartilageLayer
+
+C3D15 = ELEMENT_TYPES["C3D15"]
+#: A boundary face of the meshed bone is on a layer's patch when its centre lies this close
+#: to the layer's base, mm (the bone's mesh follows its surface within the meshing envelope;
+#: a face across the patch's outline has its centre a good part of an edge away).
+ON_PATCH_MM = 0.3
+#: ... and its normal within this angle of the layer's direction there, deg.
+FACING_DEG = 60.0
+#: Rounds of leaving out faces under folded wedges before giving up.
+FOLD_ROUNDS = 4
+
+
+@dataclass(frozen=True, eq=False)
+class CartilageMesh:
+    """One cartilage layer meshed on its bone.
+
+    name : ``{bone}-cartilage-{facing}`` (``lunate-cartilage-radius``)
+    layer : the construct's layer it meshes
+    nodes : (n, 3) float, mm, the layer's own nodes (not the bone's)
+    elements : (m, 15) int, C3D15 connectivity: values below `len(bone.nodes)` are the
+        bone part's nodes, the others `len(bone.nodes) + i` the i-th of `nodes`
+    top : (t,) int, the wedges (row indices of `elements`) whose face S2 is the layer's top
+    base_faces : (t,) int, the bone part's boundary faces the layer stands on
+    thickness : (t,) float, mm, each wedge column's mean thickness
+    face_area : (t,) float, mm^2, the area of each bone face it stands on
+    dropped_faces : faces of the patch left out because their wedges would fold
+    """
+
+    name: str
+    layer: CartilageLayer
+    nodes: np.ndarray
+    elements: np.ndarray
+    top: np.ndarray
+    base_faces: np.ndarray
+    thickness: np.ndarray
+    face_area: np.ndarray
+    dropped_faces: int = 0
+
+    @property
+    def area(self) -> float:
+        """The bonded area, mm^2 (the bone faces it stands on)."""
+        return float(self.face_area.sum())
+
+    @property
+    def mean_thickness(self) -> float:
+        """The area-weighted mean thickness, mm."""
+        return float(np.sum(self.thickness * self.face_area) / self.area)
+
+    def volume(self, bone: MeshedPart) -> float:
+        """The layer's meshed volume, mm^3."""
+        nodes = np.vstack([bone.nodes, self.nodes])
+        return float(element_volumes(nodes, self.elements, C3D15).sum())
+
+
+def assign_faces(bone: MeshedPart, layers: Sequence[CartilageLayer]) -> list[np.ndarray]:
+    """Return, per layer of `bone`, the bone's boundary faces (indices) it covers."""
+    surface = bone.surface
+    centres = np.asarray(surface.triangles_center)
+    normals = np.asarray(surface.face_normals)
+    best = np.full(len(centres), np.inf)
+    owner = np.full(len(centres), -1)
+    cosine = np.cos(np.radians(FACING_DEG))
+    for k, layer in enumerate(layers):
+        near = closest_points(layer.base, centres, ON_PATCH_MM)
+        directions = _at(layer, layer.directions, near)
+        facing = np.einsum("ij,ij->i", normals, directions) > cosine
+        better = (near.distance < ON_PATCH_MM) & facing & (near.distance < best)
+        best[better] = near.distance[better]
+        owner[better] = k
+    return [np.flatnonzero(owner == k) for k in range(len(layers))]
+
+
+def _at(layer: CartilageLayer, values: np.ndarray, near) -> np.ndarray:
+    """Interpolate per-vertex `values` of the layer's base at its closest points `near`."""
+    base = layer.base
+    triangles = np.asarray(base.faces)[near.triangle]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        weights = trimesh.triangles.points_to_barycentric(
+            np.asarray(base.triangles)[near.triangle], near.points
+        )
+    weights = np.nan_to_num(np.clip(weights, 0.0, 1.0), nan=1.0 / 3.0)
+    weights /= weights.sum(axis=1, keepdims=True)
+    values = np.asarray(values)
+    if values.ndim == 1:
+        return np.einsum("ij,ij->i", weights, values[triangles])
+    return np.einsum("ij,ijk->ik", weights, values[triangles])
+
+
+def _wedges(
+    bone: MeshedPart, layer: CartilageLayer, faces: np.ndarray, rows: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Return (the layer's own nodes (n, 3) mm, C3D15 connectivity (rows * f, 15), the
+    thickness at each surface node (s,) mm, each face's surface nodes (f, 6) as indices
+    into those) of the wedges on `faces`, row after row from the bone up."""
+    face_nodes = bone.boundary_nodes[faces]  # (f, 6): corners, then mid-sides
+    surface_nodes, local = np.unique(face_nodes, return_inverse=True)
+    local = local.reshape(face_nodes.shape)
+    points = bone.nodes[surface_nodes]
+    near = closest_points(layer.base, points)
+    directions = _node_normals(bone, face_nodes, local, len(surface_nodes))
+    thickness = _at(layer, layer.thickness, near)
+    if not (thickness > 0.0).all():
+        raise ModelError(
+            f"{layer.bone}-cartilage-{layer.facing}: the layer has no thickness at some of "
+            "its nodes"
+        )
+    # Node (s, j) lies at half level j of surface node s (j = 0 is the bone's own node).
+    levels = 2 * rows
+    columns = points[:, None, :] + (
+        directions[:, None, :]
+        * thickness[:, None, None]
+        * (np.arange(1, levels + 1) / levels)[None, :, None]
+    )
+    n_bone = len(bone.nodes)
+
+    def node(s: np.ndarray, j: int) -> np.ndarray:
+        if j == 0:
+            return surface_nodes[s]
+        return n_bone + s * levels + (j - 1)
+
+    c0, c1, c2, m01, m12, m20 = (local[:, i] for i in range(6))
+    wedges = []
+    for k in range(rows):
+        low, mid, high = 2 * k, 2 * k + 1, 2 * k + 2
+        wedges.append(
+            np.column_stack(
+                [
+                    node(c0, low), node(c1, low), node(c2, low),
+                    node(c0, high), node(c1, high), node(c2, high),
+                    node(m01, low), node(m12, low), node(m20, low),
+                    node(m01, high), node(m12, high), node(m20, high),
+                    node(c0, mid), node(c1, mid), node(c2, mid),
+                ]
+            )
+        )  # fmt: skip
+    elements = np.vstack(wedges)
+    # Keep only the layer nodes the wedges use (mid-side columns skip the odd levels).
+    own = elements >= n_bone
+    used, inverse = np.unique(elements[own], return_inverse=True)
+    elements = elements.copy()
+    elements[own] = n_bone + inverse
+    return columns.reshape(-1, 3)[used - n_bone], elements, thickness, local
+
+
+def _node_normals(
+    bone: MeshedPart, face_nodes: np.ndarray, local: np.ndarray, count: int
+) -> np.ndarray:
+    """Return the unit extrusion direction at each of the `count` surface nodes of the
+    faces `face_nodes` (f, 6) (`local`: their indices among those nodes): at a corner the
+    area-weighted normal of the bone's boundary faces around it, at a mid-side node the
+    mean of its edge's two corners'. The bone's own mesh sets them, not the finer surface
+    the layer was cut on, so a wedge's sides follow its face and never fold over it."""
+    corners = bone.nodes[face_nodes[:, :3]]
+    weighted = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    normals = np.zeros((count, 3))
+    for k in range(3):
+        np.add.at(normals, local[:, k], weighted)
+    # Mid-sides from their corners, whose normals are complete by now.
+    for k, (a, b) in enumerate(((0, 1), (1, 2), (2, 0))):
+        normals[local[:, 3 + k]] = normals[local[:, a]] / np.linalg.norm(
+            normals[local[:, a]], axis=1, keepdims=True
+        ) + normals[local[:, b]] / np.linalg.norm(normals[local[:, b]], axis=1, keepdims=True)
+    return normals / np.linalg.norm(normals, axis=1, keepdims=True)
+
+
+def mesh_layer(
+    bone: MeshedPart, layer: CartilageLayer, faces: np.ndarray, rows: int
+) -> CartilageMesh | None:
+    """Return `layer` meshed on the boundary `faces` of `bone` in `rows` rows of wedges
+    through its thickness, or None if it covers no face.
+
+    Where the bone's faces turn sharply within the layer (a ridge seen by a coarse mesh),
+    a wedge can fold (its Jacobian turning negative somewhere): the faces under folded
+    wedges are left out, in up to `FOLD_ROUNDS` rounds, and counted (`dropped_faces`).
+    """
+    name = f"{layer.bone}-cartilage-{layer.facing}"
+    if rows < 1:
+        raise ModelError(f"{name}: at least one row of wedges, got {rows}")
+    faces = np.asarray(faces)
+    dropped = 0
+    for _ in range(FOLD_ROUNDS):
+        if not len(faces):
+            return None
+        nodes, elements, thickness, local = _wedges(bone, layer, faces, rows)
+        det = element_jacobians(np.vstack([bone.nodes, nodes]), elements, "C3D15")
+        folded = (det <= 0.0).any(axis=1).reshape(rows, len(faces)).any(axis=0)
+        if not folded.any():
+            break
+        faces, dropped = faces[~folded], dropped + int(folded.sum())
+    else:
+        raise ModelError(f"{name}: its wedges still fold after {FOLD_ROUNDS} rounds")
+    top = np.arange((rows - 1) * len(faces), rows * len(faces))
+    mean_thickness = thickness[local[:, :3]].mean(axis=1)
+    area = np.asarray(bone.surface.area_faces)[faces]
+    return CartilageMesh(name, layer, nodes, elements, top, faces, mean_thickness, area, dropped)
