@@ -14,7 +14,10 @@ from vsurgery.plugins.manager import PluginManager, get_plugin_manager
 from vsurgery.plugins.registry import Registry
 
 # A cache of this session only: the tests compute what they check, and leave no files.
-os.environ["VSURGERY_CACHE_DIR"] = tempfile.mkdtemp(prefix="vsurgery-test-cache-")
+# VSURGERY_TEST_CACHE_DIR keeps one between sessions while developing (meshes take minutes).
+os.environ["VSURGERY_CACHE_DIR"] = os.environ.get("VSURGERY_TEST_CACHE_DIR") or tempfile.mkdtemp(
+    prefix="vsurgery-test-cache-"
+)
 
 
 @pytest.fixture
@@ -93,3 +96,45 @@ def fca_constructs(shipped_wrist):
         ).run(registry)
         for name in ("dorsal", "radial")
     }
+
+
+#: FE model settings coarse enough for the suite: bones at 5 mm, implants at 1.2 mm, the
+#: surfaces followed to 0.4 mm (a model of about 27 000 elements; the study's is 1.8 mm).
+COARSE_MODEL = {"mesh_size": 5.0, "implant_mesh_size": 1.2, "envelope": 0.4}
+
+
+@pytest.fixture(scope="session")
+def coarse_settings():
+    """`COARSE_MODEL` as `vsurgery.model.build.ModelSettings`."""
+    from vsurgery.model.build import ModelSettings
+
+    return ModelSettings(**COARSE_MODEL)
+
+
+@pytest.fixture(scope="session")
+def coarse_model():
+    """Return a function (construct, load case, **parameters) -> `BuiltModel` at
+    `COARSE_MODEL` settings, each built once per session (meshes are cached)."""
+    from vsurgery.model.build import ModelSettings, build_model
+
+    registry = Registry(get_plugin_manager(autoload=True))
+    built: dict = {}
+
+    def build(construct, load_case: str, **parameters):
+        key = (id(construct), load_case, tuple(sorted(parameters.items())))
+        if key not in built:
+            built[key] = build_model(
+                construct, registry, load_case, parameters, ModelSettings(**COARSE_MODEL)
+            )
+        return built[key]
+
+    return build
+
+
+@pytest.fixture(scope="session")
+def healthy_construct(shipped_wrist):
+    """The shipped wrist before surgery, with its cartilage and ligaments."""
+    from vsurgery.surgery.plan import SurgicalPlan
+
+    registry = Registry(get_plugin_manager(autoload=True))
+    return SurgicalPlan(anatomy=shipped_wrist, steps=(), name="healthy").run(registry)

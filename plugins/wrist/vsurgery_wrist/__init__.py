@@ -1,9 +1,10 @@
-"""The wrist for vsurgery: the shipped wrist and the load cases of the four-corner
-arthrodesis study.
+"""The wrist for vsurgery: the shipped wrist, its ligaments, how its joints are modelled,
+and the load cases of the four-corner arthrodesis study.
 
 A plugin distribution discovered through the entry-point group ``vsurgery``, as a third
 party would ship one. The hooks here only describe; the work is in the modules
-(`vsurgery_wrist.shipped` for the wrist anatomy). Forces are in N, angles in degrees.
+(`vsurgery_wrist.shipped` for the wrist anatomy, `vsurgery_wrist.ligaments` for its
+ligaments, `vsurgery_wrist.model` for its FE model). Forces are in N, angles in degrees.
 """
 
 from __future__ import annotations
@@ -11,9 +12,8 @@ from __future__ import annotations
 from collections.abc import Iterator
 
 from vsurgery import hookimpl
-from vsurgery.errors import ModelError
 from vsurgery.lazy import lazy
-from vsurgery.plugins.types import Importer, LigamentSet, LoadCase, Parameter
+from vsurgery.plugins.types import Importer, JointModel, LigamentSet, LoadCase, Parameter
 
 #: The names that mean the shipped wrist wherever a SOURCE is expected.
 WRIST_SOURCES = {"wrist": "right", "wrist-right": "right", "wrist-left": "left"}
@@ -21,16 +21,6 @@ WRIST_SOURCES = {"wrist": "right", "wrist-right": "right", "wrist-left": "left"}
 #: Maximum-strength grip, axial force on each metacarpal along its primary axis, N, already
 #: halved for post-operative strength loss (Faudot et al., arXiv 2201.11475).
 GRIP_FORCES_N = {"mc1": 112.8, "mc2": 60.2, "mc3": 53.2, "mc4": 44.0, "mc5": 38.7}
-
-
-def _needs_wrist_model(name: str):
-    def apply(model, anatomy, **parameters):
-        raise ModelError(
-            f"load case {name!r} needs the wrist FE model, which this version of "
-            "vsurgery-wrist does not build yet"
-        )
-
-    return apply
 
 
 @hookimpl
@@ -60,7 +50,7 @@ def vsurgery_load_cases() -> Iterator[LoadCase]:
             )
             for mc, force in GRIP_FORCES_N.items()
         ),
-        apply=_needs_wrist_model("max-grip"),
+        apply=lazy("vsurgery_wrist.model:apply_max_grip"),
     )
     yield LoadCase(
         name="push-up",
@@ -89,7 +79,21 @@ def vsurgery_load_cases() -> Iterator[LoadCase]:
                 description="dorsal force on the triquetrum",
             ),
         ),
-        apply=_needs_wrist_model("push-up"),
+        apply=lazy("vsurgery_wrist.model:apply_push_up"),
+        pose=lazy("vsurgery_wrist.model:extension_pose"),
+    )
+
+
+@hookimpl
+def vsurgery_joint_models() -> Iterator[JointModel]:
+    """Yield how the wrist's joints are modelled (`vsurgery_wrist.model`)."""
+    yield JointModel(
+        name="wrist-joints",
+        description="contact at moving joints, tied CMC and trapezium-trapezoid, TFCC "
+        "springs, rigid CMC and radial collateral ligaments, springs after a scaphoidectomy",
+        region="wrist",
+        treat=lazy("vsurgery_wrist.model:treat"),
+        extras=lazy("vsurgery_wrist.model:extras"),
     )
 
 

@@ -152,6 +152,7 @@ def metadata() -> Mapping[str, Any]:
     return {
         "source": "wrist",
         "importer": "wrist",
+        "region": "wrist",
         "model_derived": True,
         "provenance": PROVENANCE,
         "credits": list(CREDITS),

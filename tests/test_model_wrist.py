@@ -1,0 +1,191 @@
+"""The wrist FE model, built from the shipped wrist and the study's constructs at a coarse
+mesh (`COARSE_MODEL`), checked against what the reference study says it must hold."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from vsurgery.cli import main
+from vsurgery.errors import InputError, ModelError, UnknownNameError
+from vsurgery.model.build import ModelSettings, build_model
+from vsurgery.model.materials import CARTILAGE_E
+from vsurgery.model.summary import model_summary
+from vsurgery.plugins.manager import get_plugin_manager
+from vsurgery.plugins.registry import Registry
+from vsurgery.surgery.ligaments import GRAZE_MM
+
+
+@pytest.fixture(scope="module")
+def healthy_push_up(coarse_model, healthy_construct):
+    return coarse_model(healthy_construct, "push-up")
+
+
+@pytest.fixture(scope="module")
+def dorsal_push_up(coarse_model, fca_constructs):
+    return coarse_model(fca_constructs["dorsal"], "push-up")
+
+
+def test_every_bone_is_meshed_in_two_regions_named_after_it(healthy_push_up):
+    model = healthy_push_up.model
+    blocks = {b.name: b for b in model.blocks}
+    for bone in healthy_push_up.builder.bones:
+        assert f"{bone}-cortical" in blocks
+        assert blocks[f"{bone}-cortical"].element == "C3D10"
+    # The pisiform is nowhere thicker than twice the 2.6 mm cortex: all cortical.
+    assert "pisiform-cancellous" not in blocks and "lunate-cancellous" in blocks
+    assert blocks["lunate-cartilage-radius"].element == "C3D15"
+    assert model.block_material("lunate-cortical").constants == {"E": 18000.0, "nu": 0.2}
+    assert model.block_material("lunate-cancellous").constants == {"E": 300.0, "nu": 0.25}
+    # Table 1 of the study, not its Eq. 1 (see vsurgery.model.materials).
+    assert model.block_material("lunate-cartilage-radius").constants == {"C10": 0.28, "D1": 0.15}
+
+
+def test_the_summary_accounts_for_every_part_and_interaction(healthy_push_up):
+    summary = model_summary(healthy_push_up)
+    parts = summary["parts"]
+    for bone in healthy_push_up.builder.bones:
+        part = parts[bone]
+        # A 0.4 mm envelope on bones of 350 to 13 600 mm^3: within 6% (1% at the study's
+        # settings: test_the_study_mesh_keeps_volume_and_cortex below).
+        assert abs(part["volume_error"]) < 0.06, bone
+        assert all(r["invalid"] == 0 for r in part["regions"].values())
+    assert parts["pisiform"]["all_cortical"] and parts["pisiform"]["cortical_share"] == 1.0
+    assert "radius-lunate-contact" in summary["contact_pairs"]
+    assert summary["contact_pairs"]["radius-lunate-contact"]["friction"] == 0.02
+    assert (
+        summary["joints"]["capitate-mc3"] == "tie" and summary["joints"]["ulna-lunate"] == "none"
+    )
+    assert {"TFCC-lunate-1", "RSC-1", "LRL"} <= set(summary["springs"])
+    assert {"CMC-mc3-capitate", "RCL"} <= set(summary["rigid_connectors"])
+
+
+def test_no_spring_runs_through_bone(healthy_push_up, dorsal_push_up):
+    for built in (healthy_push_up, dorsal_push_up):
+        springs = model_summary(built)["springs"]
+        worst = max(springs.items(), key=lambda item: item[1]["max_in_bone_mm"])
+        assert worst[1]["max_in_bone_mm"] <= GRAZE_MM, worst
+
+
+def test_springs_carry_nothing_when_slack_and_pull_or_push_as_they_should(healthy_push_up):
+    for springs in healthy_push_up.model.springs:
+        assert springs.force_at(np.array([0.0]))[0] == 0.0, springs.name
+        pulled, pushed = springs.force_at(np.array([0.5, -0.5]))
+        if springs.name.startswith("TFCC"):  # cartilage: compression only
+            assert pulled == 0.0 and pushed < 0.0
+        else:  # ligaments: tension only
+            assert pulled > 0.0 and pushed == 0.0, springs.name
+
+
+def test_a_ligament_spring_set_shares_the_ligament_stiffness(healthy_push_up):
+    # LRL runs straight: its springs in parallel give its 100 N/mm (wrist plugin's table).
+    [lrl] = [s for s in healthy_push_up.model.springs if s.name == "LRL"]
+    stiffness = (
+        len(lrl) * (lrl.force_at(np.array([1.0]))[0] - lrl.force_at(np.array([0.5]))[0]) / 0.5
+    )
+    assert stiffness == pytest.approx(100.0, rel=1e-9)
+
+
+def test_push_up_loads_the_palmar_lunate_and_triquetrum_toward_dorsal(healthy_push_up):
+    built = healthy_push_up
+    step = built.model.steps[0]
+    resultant = np.sum([load.forces.sum(axis=0) for load in step.loads], axis=0)
+    dorsal = built.builder.pose["lunate"][:3, :3] @ built.builder.frame.dorsal
+    # 100 N on each (Faudot et al.), toward the carpus's dorsal side in 30 deg extension.
+    assert np.allclose(resultant, 200.0 * dorsal, atol=0.1)
+    assert np.degrees(np.arccos(dorsal @ built.builder.frame.dorsal)) == pytest.approx(30.0)
+    fixed = {b.nodes for b in step.boundaries}
+    assert fixed == {"radius-proximal-end", "ulna-proximal-end"}
+
+
+def test_after_fca_the_scaphoid_ligaments_are_gone_and_rsc_and_lrl_stay(dorsal_push_up):
+    names = {s.name for s in dorsal_push_up.model.springs}
+    scaphoid_ligaments = {"RSL", "SLIL-d", "SLIL-p", "STT", "SC"}
+    assert not {n for n in names if n.split("-")[0] in scaphoid_ligaments}
+    assert any(n.startswith("RSC") for n in names) and "LRL" in names
+
+
+def test_the_scaphoid_springs_replace_its_cartilage(dorsal_push_up, fca_constructs):
+    construct = fca_constructs["dorsal"]
+    springs = {s.name: s for s in dorsal_push_up.model.springs}
+    total = 0.0
+    for bone in ("trapezium", "trapezoid"):
+        s = springs[f"scaphoid-springs-{bone}"]
+        assert s.force_at(np.array([0.5]))[0] == 0.0  # compression only
+        total += len(s) * -s.force_at(np.array([-1.0]))[0]
+
+    # Independently: each joint's two layers in series (E A / 2t, the layer left facing
+    # the excised scaphoid and its twin), radioscaphoid in series with the two distal
+    # joints in parallel.
+    def joint(bone):
+        [layer] = [x for x in construct.cartilage if x.bone == bone and x.facing == "scaphoid"]
+        return CARTILAGE_E * layer.area / (2.0 * layer.mean_thickness)
+
+    expected = 1.0 / (1.0 / joint("radius") + 1.0 / (joint("trapezium") + joint("trapezoid")))
+    assert total == pytest.approx(expected, rel=1e-9)
+
+
+def test_the_implant_is_bonded_and_rests_on_the_bones(dorsal_push_up, fca_constructs):
+    built = dorsal_push_up
+    [implant] = fca_constructs["dorsal"].implants
+    ties = {t.name for t in built.model.ties}
+    for screw in implant.screws:
+        assert f"dorsal-spider-{screw.name}-plate-tie" in ties
+        for bone in screw.holds:
+            assert f"dorsal-spider-{screw.name}-{bone}-tie" in ties
+    contacts = {c.name: c for c in built.model.contacts}
+    pair = contacts["dorsal-spider-lunate-contact"]
+    interaction = built.model.interaction(pair.interaction)
+    assert (interaction.stiffness, interaction.friction) == (600.0, 0.37)
+    # Fused bones bonded across their joints.
+    assert {"lunate-capitate-fused", "capitate-hamate-fused"} <= ties
+    assert built.model.block_material("dorsal-spider").constants == {"E": 105000.0, "nu": 0.33}
+
+
+def test_a_load_on_a_bone_the_construct_lacks_is_refused(coarse_model, fca_constructs):
+    from dataclasses import replace
+
+    construct = fca_constructs["dorsal"]
+    without = replace(construct, bones={b: m for b, m in construct.bones.items() if b != "lunate"})
+    with pytest.raises(ModelError, match="lunate"):
+        coarse_model(without, "push-up")
+
+
+def test_unknown_load_cases_and_mesh_sizes_are_refused(healthy_construct):
+    registry = Registry(get_plugin_manager(autoload=True))
+    with pytest.raises(UnknownNameError, match="push-up"):
+        build_model(healthy_construct, registry, "push-ups")
+    with pytest.raises(InputError, match=r"mesh size 0.1 mm is outside \[0.5, 5.0\]"):
+        ModelSettings(mesh_size=0.1)
+    with pytest.raises(InputError, match="extension"):
+        registry.load_case("push-up").resolve({"extension": 90.0})
+
+
+def test_the_cli_writes_the_three_files(tmp_path, capsys):
+    out = tmp_path / "model"
+    args = ["model", "wrist", "--load-case", "push-up", "--out", str(out)]
+    args += ["--mesh-size", "5", "--implant-mesh-size", "1.2", "--envelope", "0.4"]
+    assert main(args) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["model.inp", "model.json", "model.vtu"]
+    summary = json.loads((out / "model.json").read_text())
+    assert summary["load_case"]["name"] == "push-up"
+    assert (
+        "lunate-cortical" in summary["vtu_codes"]["part"]
+        or "lunate" in summary["vtu_codes"]["part"]
+    )
+    deck = (out / "model.inp").read_text()
+    assert "*ELEMENT, TYPE=C3D15, ELSET=lunate-cartilage-radius" in deck
+
+
+def test_the_cli_refuses_bad_input_and_writes_nothing(tmp_path, capsys):
+    out = tmp_path / "model"
+    assert main(["model", "wrist", "--load-case", "lift", "--out", str(out)]) == 2
+    assert "unknown load case 'lift'" in capsys.readouterr().err
+    assert (
+        main(["model", "wrist", "--load-case", "push-up", "--out", str(out), "--mesh-size", "9"])
+        == 2
+    )
+    assert "mesh size 9.0 mm is outside" in capsys.readouterr().err
+    assert not out.exists()
