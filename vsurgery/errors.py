@@ -11,7 +11,16 @@ class VSurgeryError(Exception):
 
 
 class InputError(VSurgeryError):
-    """A file, parameter or option given by the user is unreadable or out of range."""
+    """A file, parameter or option given by the user is unreadable or out of range.
+
+    `key` is where the bad value sits in what the user gave: the path of table keys and
+    list positions (0-based) to it, ``("steps", 1, "angle")``; empty when unknown. A reader
+    of an input file turns it into the file's line (`vsurgery.schema.InputFile.error`).
+    """
+
+    def __init__(self, message: str, key: tuple[str | int, ...] = ()) -> None:
+        super().__init__(message)
+        self.key = tuple(key)
 
 
 class PluginError(VSurgeryError):

@@ -14,10 +14,13 @@ one hook.
 
 from __future__ import annotations
 
+import difflib
+import json
 import math
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
+from numbers import Integral, Real
 from typing import TYPE_CHECKING, Any, Protocol
 
 from vsurgery.errors import InputError
@@ -59,9 +62,15 @@ class Parameter:
         parameter is optional and absent unless given
     unit : written as in the docs (``mm``, ``N``, ``MPa``, ``deg``, ``1/MPa``, ``-`` for
         dimensionless); `minimum` and `maximum` are inclusive bounds, None where unbounded
+    each : with ``list``, what every item must be; with ``dict`` and no `fields`, what every
+        value must be, under keys the user chooses (screws by name). Its `name` is unused.
+    fields : with ``dict``, the table's keys, each a `Parameter`; any other key is refused
+    length : with ``list``, exactly this many items (3 for a point)
+    nonzero : with a ``list`` of numbers, the items must not all be zero (a direction)
 
-    A declaration that contradicts itself (a default of the wrong type or out of bounds, a
-    required parameter with a default) is a ValueError where the plugin declares it.
+    `vector` declares a point or a direction. A declaration that contradicts itself (a
+    default of the wrong type or out of bounds, a required parameter with a default) is a
+    ValueError where the plugin declares it.
     """
 
     name: str
@@ -73,6 +82,10 @@ class Parameter:
     minimum: float | None = None
     maximum: float | None = None
     choices: tuple[str, ...] = ()
+    each: Parameter | None = None
+    fields: tuple[Parameter, ...] | None = None
+    length: int | None = None
+    nonzero: bool = False
 
     def __post_init__(self) -> None:
         where = f"parameter {self.name!r}"
@@ -84,42 +97,132 @@ class Parameter:
         bounded = self.minimum is not None or self.maximum is not None
         if bounded and self.type not in (float, int):
             raise ValueError(f"{where}: bounds need type=float or int")
+        if self.each is not None and self.type not in (list, dict):
+            raise ValueError(f"{where}: each needs type=list or dict")
+        if self.fields is not None and (self.type is not dict or self.each is not None):
+            raise ValueError(f"{where}: fields need type=dict (and no each)")
+        if (self.length is not None or self.nonzero) and self.type is not list:
+            raise ValueError(f"{where}: length and nonzero need type=list")
+        if self.nonzero and (self.each is None or self.each.type not in (float, int)):
+            raise ValueError(f"{where}: nonzero needs each to be a number")
         if self.required and self.default is not None:
             raise ValueError(f"{where}: a required parameter has no default")
-        problem = None if self.default is None else self._problem(self.default)
+        problem = None if self.default is None else next(self.problems(self.default), None)
         if problem:
-            raise ValueError(f"{where}: its default {problem}")
+            raise ValueError(f"{where}: its default {problem[1]}")
 
     def check(self, value: Any, owner: str) -> Any:
         """Return `value` if it is valid for this parameter, else raise `InputError`.
 
-        `owner` names the plugin the parameter belongs to, for the message.
+        `owner` names the plugin the parameter belongs to, for the message; the error's
+        `key` is the path to the bad value, starting with this parameter's name.
         """
-        problem = self._problem(value)
-        if problem:
-            raise InputError(f"{owner}: parameter {self.name!r} {problem}")
+        for path, problem in self.problems(value):
+            raise InputError(
+                f"{owner}: parameter {key_name((self.name, *path))!r} {problem}",
+                key=(self.name, *path),
+            )
         return value
 
-    def _problem(self, value: Any) -> str | None:
-        """Say what is wrong with `value` (``is 'a lot'; expected a number in N``), or None."""
+    def problems(self, value: Any) -> Iterator[tuple[tuple[str | int, ...], str]]:
+        """Yield what is wrong with `value`, each as (the path to the bad part below this
+        parameter, ``is 'a lot'; expected a number in N``); nothing if it is valid."""
         if self.type in (float, int):
-            numbers = int if self.type is int else int | float
+            numbers = Integral if self.type is int else Real
             if isinstance(value, bool) or not isinstance(value, numbers):
-                return f"is {value!r}; expected {PARAMETER_TYPES[self.type]} in {self.unit}"
-            if not math.isfinite(value):
-                return f"is {value!r}; expected a finite number"
-            if self.minimum is not None and value < self.minimum:
-                return f"= {value} {self.unit} is below {self.minimum}"
-            if self.maximum is not None and value > self.maximum:
-                return f"= {value} {self.unit} is above {self.maximum}"
-            return None
-        if self.choices:
+                yield (), f"is {value!r}; expected {self.expected()}"
+            elif not math.isfinite(value):
+                yield (), f"is {value!r}; expected a finite number"
+            elif self.minimum is not None and value < self.minimum:
+                yield (), f"= {value}{self._in_unit()} is below {self.minimum}"
+            elif self.maximum is not None and value > self.maximum:
+                yield (), f"= {value}{self._in_unit()} is above {self.maximum}"
+        elif self.choices:
             if value not in self.choices:
-                return f"is {value!r}; expected one of {list(self.choices)}"
-            return None
-        if not _is_a(value, self.type):
-            return f"is {value!r}; expected {PARAMETER_TYPES[self.type]}"
-        return None
+                yield (), f"is {value!r}; expected one of {list(self.choices)}"
+        elif not _is_a(value, self.type):
+            yield (), f"is {value!r}; expected {self.expected()}"
+        elif self.type is list:
+            yield from self._list_problems(list(value))
+        elif self.fields is not None:
+            yield from self._table_problems(value)
+        elif self.each is not None:
+            for key, item in value.items():
+                yield from (((key, *path), p) for path, p in self.each.problems(item))
+
+    def _list_problems(self, items: list) -> Iterator[tuple[tuple[str | int, ...], str]]:
+        if self.length is not None and len(items) != self.length:
+            yield (), f"is {items!r}; expected {self.expected()}"
+            return
+        if self.each is None:
+            return
+        if self.each.type not in (list, dict):  # a point or a list of names: say it whole
+            if any(True for item in items for _ in self.each.problems(item)):
+                yield (), f"is {items!r}; expected {self.expected()}"
+            elif self.nonzero and not any(items):
+                yield (), f"is {items!r}; a direction cannot be zero"
+            return
+        for index, item in enumerate(items):
+            yield from (((index, *path), p) for path, p in self.each.problems(item))
+
+    def _table_problems(self, table: Mapping) -> Iterator[tuple[tuple[str | int, ...], str]]:
+        fields = {f.name: f for f in self.fields or ()}
+        for key in table:
+            if key not in fields:
+                close = difflib.get_close_matches(str(key), fields, n=1)
+                hint = f"did you mean {close[0]!r}? " if close else ""
+                yield (key,), f"is not a known key ({hint}known: {', '.join(sorted(fields))})"
+        for name, field_ in fields.items():
+            if table.get(name) is not None:
+                yield from (((name, *path), p) for path, p in field_.problems(table[name]))
+            elif field_.required:
+                what = f": {field_.description}" if field_.description else ""
+                yield (name,), f"is required{what}"
+
+    def _in_unit(self) -> str:
+        return "" if self.unit == "-" else f" {self.unit}"
+
+    def expected(self) -> str:
+        """Say what a value must be (``a number in mm``, ``3 numbers in mm``)."""
+        if self.type in (float, int):
+            return PARAMETER_TYPES[self.type] + (f" in {self.unit}" if self.unit != "-" else "")
+        if self.choices:
+            return f"one of {list(self.choices)}"
+        if self.type is list and self.each is not None and self.each.type not in (list, dict):
+            count = str(self.length) if self.length is not None else "a list of"
+            if self.each.type in (float, int):
+                noun = "numbers" if self.each.type is float else "whole numbers"
+                unit = f" in {self.each.unit}" if self.each.unit != "-" else ""
+                return f"{count} {noun}{unit}" + (", not all zero" if self.nonzero else "")
+            return f'{count} {PARAMETER_TYPES[self.each.type]} values, such as ["a", "b"]'
+        return PARAMETER_TYPES[self.type]
+
+
+def vector(name: str, *, unit: str = "mm", direction: bool = False, **declared: Any) -> Parameter:
+    """Return the declaration of three numbers: a point in `unit`, or with `direction` a
+    direction (not all zero; its length does not matter)."""
+    return Parameter(
+        name=name,
+        type=list,
+        unit=unit,
+        each=Parameter(name=name, unit=unit),
+        length=3,
+        nonzero=direction,
+        **declared,
+    )
+
+
+def key_name(path: Sequence[str | int]) -> str:
+    """Return a key path as a user reads it: ``placement.screws.L1.tilt_deg``,
+    ``steps[2].angle`` (list positions from 1), ``"seg 07.stl"`` (quoted as in TOML)."""
+    text = ""
+    for key in path:
+        if isinstance(key, int):
+            text += f"[{key + 1}]"
+            continue
+        word = key if re.fullmatch(r"[A-Za-z0-9_-]+", key) else json.dumps(key)  # TOML's quoting
+        text += f".{word}" if text else word
+    return text
 
 
 def _is_a(value: Any, kind: type) -> bool:
@@ -159,7 +262,8 @@ class Parametrised(Descriptor):
         unknown = sorted(set(values) - set(known))
         if unknown:
             raise InputError(
-                f"{self.name}: unknown parameter(s) {unknown}; known: {sorted(known)}"
+                f"{self.name}: unknown parameter(s) {unknown}; known: {sorted(known)}",
+                key=(unknown[0],),
             )
         resolved = {}
         for p in self.parameters:
@@ -168,7 +272,9 @@ class Parametrised(Descriptor):
                 resolved[p.name] = p.check(value, self.name)
             elif p.required:
                 what = f": {p.description}" if p.description else ""
-                raise InputError(f"{self.name}: parameter {p.name!r} is required{what}")
+                raise InputError(
+                    f"{self.name}: parameter {p.name!r} is required{what}", key=(p.name,)
+                )
             else:
                 resolved[p.name] = p.default
         return resolved
@@ -233,6 +339,14 @@ class CheckConstants(Protocol):
     def __call__(self, *args: Any, **constants: Any) -> None: ...
 
 
+class CheckStep(Protocol):
+    """Raise `InputError` if the step cannot be done with these resolved parameters (a
+    bone relative to itself, an implant's own parameters), before any step of a plan runs;
+    the error's `key` names the parameter (``("parameters", "diameter")``)."""
+
+    def __call__(self, *args: Any, **parameters: Any) -> None: ...
+
+
 class ApplyStep(Protocol):
     """Return the construct after the step (and record what the step did on it)."""
 
@@ -269,7 +383,7 @@ def _accepts_nothing(source: str, /) -> bool:
     return False
 
 
-def _admits_any(**constants: float) -> None:
+def _admits_any(**values: Any) -> None:
     return None
 
 
@@ -368,11 +482,14 @@ class MaterialModel(Parametrised):
 class SurgicalStep(Parametrised):
     """A surgical step: `apply(construct, **parameters)` returns the construct after it.
 
-    A step that looks up other plugins (``place_implant`` finds its implant family) sets
-    `uses_registry`; the plan then also passes ``registry=`` (a `Registry`).
+    `check(**parameters)` refuses, before a plan's first step runs, what the declared
+    parameters alone cannot (a bone realigned relative to itself); by default it admits
+    all. A step that looks up other plugins (``place_implant`` finds its implant family)
+    sets `uses_registry`; the plan then also passes ``registry=`` (a `Registry`) to both.
     """
 
     apply: ApplyStep = field(repr=False)
+    check: CheckStep = field(repr=False, default=_admits_any)
     uses_registry: bool = False
 
 
