@@ -62,7 +62,7 @@ def test_a_plan_file_reads_into_its_steps():
 def test_plan_file_errors_are_named(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text('anatomy = "wrist"\ncolour = "blue"\n')
-    with pytest.raises(InputError, match=r"bad.toml: unknown key\(s\) \['colour'\]"):
+    with pytest.raises(InputError, match=r"bad.toml, line 2: colour is not a known key"):
         SurgicalPlan.from_toml(bad)
     bad.write_text('anatomy = "wrist"\n[[steps]]\nbone = "scaphoid"\n')
     with pytest.raises(InputError, match="step 1 does not say which step"):

@@ -37,16 +37,26 @@ def test_load_anatomy_picks_the_importer_that_accepts_the_source(
     assert any("Holzbaur" in credit for credit in shipped_wrist.metadata["credits"])
 
 
-def test_an_unreadable_source_names_the_importers(installed_registry):
+def test_an_unreadable_source_names_the_importers(installed_registry, tmp_path, monkeypatch):
     import pytest
 
     from vsurgery.anatomy.load import load_anatomy
     from vsurgery.errors import InputError
 
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "hand.xyz").write_text("a scan in a format no importer reads\n")
     with pytest.raises(
-        InputError, match=r"no importer reads 'hand\.xyz'.*importers installed: .*wrist"
+        InputError, match=r"hand\.xyz: no installed importer reads \.xyz files.*installed: .*wrist"
     ):
         load_anatomy("hand.xyz", installed_registry)
+    (tmp_path / "scans").mkdir()
+    with pytest.raises(InputError, match=r"scans: the folder holds no surface file \(\.stl"):
+        load_anatomy("scans", installed_registry)
+    # A path that is not there says so, not that no importer reads it.
+    with pytest.raises(InputError, match=r"^scans/patient7: no such file or folder$"):
+        load_anatomy("scans/patient7", installed_registry)
+    with pytest.raises(InputError, match=r"no importer reads 'wirst'.*installed: .*wrist"):
+        load_anatomy("wirst", installed_registry)
 
 
 def test_the_builtin_importers_pick_their_sources(registry, tmp_path):

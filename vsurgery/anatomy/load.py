@@ -12,6 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from vsurgery.anatomy.importers import SURFACE_SUFFIXES
 from vsurgery.anatomy.model import Anatomy
 from vsurgery.errors import InputError
 from vsurgery.plugins.registry import Registry
@@ -25,11 +26,32 @@ def find_importer(source: str | Path, registry: Registry, importer: str | None =
     for candidate in registry.descriptors(Importer):
         if candidate.accepts(str(source)):
             return candidate
+    installed = f"importers installed: {', '.join(registry.names(Importer)) or 'none'}"
+    path = Path(source)
+    if path.is_dir():
+        raise InputError(
+            f"{source}: the folder holds no surface file ({', '.join(SURFACE_SUFFIXES)}) and "
+            f"no importer reads it; {installed}"
+        )
+    if path.is_file():
+        raise InputError(
+            f"{source}: no installed importer reads {''.join(path.suffixes) or 'such'} files; "
+            f"expected a label map (.nii, .nii.gz, .nrrd) or a folder of surface files; "
+            f"{installed}"
+        )
+    if looks_like_path(source):
+        raise InputError(f"{source}: no such file or folder")
     raise InputError(
         f"no importer reads {str(source)!r}: expected 'wrist' (the shipped wrist), a folder of "
-        f"surface files, or a label map (.nii, .nii.gz, .nrrd); importers installed: "
-        f"{', '.join(registry.names(Importer)) or 'none'}"
+        f"surface files, or a label map (.nii, .nii.gz, .nrrd); {installed}"
     )
+
+
+def looks_like_path(source: str | Path) -> bool:
+    """Whether `source` is meant as a path (it has a folder or a suffix), not a name such
+    as ``wrist`` that an importer knows."""
+    path = Path(source)
+    return len(path.parts) > 1 or bool(path.suffix) or str(source).startswith(".")
 
 
 def load_anatomy(

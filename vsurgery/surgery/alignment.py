@@ -117,8 +117,7 @@ def realign(
     A rotation that makes the bone overlap another by more than `overlap_tolerance` mm (and
     more than it did before) is refused with a `SurgeryError` naming the other bone.
     """
-    if bone is None or relative_to is None:
-        raise InputError("realign: say which bone and relative_to which bone")
+    check_realign(bone, relative_to)
     construct.require((bone, relative_to), "realign")
     before = plane_angle(construct, bone, relative_to, plane)
     centre = (
@@ -155,6 +154,20 @@ def realign(
         ligaments=ligaments,
     )
     return after
+
+
+def check_realign(
+    bone: str | None = None, relative_to: str | None = None, **others: object
+) -> None:
+    """Raise `InputError` unless `bone` is realigned relative to another bone."""
+    if bone is None or relative_to is None:
+        raise InputError("realign: say which bone and relative_to which bone")
+    if bone == relative_to:
+        raise InputError(
+            f"realign: the {bone} cannot be realigned relative to itself; relative_to names "
+            "the reference bone (the capitate, to bring the lunate to neutral)",
+            key=("relative_to",),
+        )
 
 
 def _refuse_overlap(construct, bone, moved, tolerance: float, turn: float) -> None:

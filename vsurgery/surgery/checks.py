@@ -23,13 +23,14 @@ from typing import Any
 import numpy as np
 import trimesh
 
-from vsurgery.errors import InputError, SurgeryError
+from vsurgery.errors import SurgeryError
 from vsurgery.geometry.collision import (
     Collider,
     intersects,
     penetration_depth,
     proximity,
 )
+from vsurgery.plugins.types import Parameter
 from vsurgery.surgery.construct import Construct
 from vsurgery.surgery.heightmap import FLUSH_CLOSING_MM, height_map, square_grid
 from vsurgery.surgery.impingement import sweep_extension
@@ -161,14 +162,39 @@ class CheckSettings:
     impingement_max_deg: float = 40.0
     impingement_step_deg: float = 1.0
 
+    def __post_init__(self) -> None:
+        for parameter in self.parameters():
+            parameter.check(getattr(self, parameter.name), "checks")
+
+    @classmethod
+    def parameters(cls) -> tuple[Parameter, ...]:
+        """Return the limits declared as `Parameter`s: numbers, lengths in mm from 0 up
+        unless `LIMITS` says otherwise (a plan's ``[checks]`` table is checked against
+        them)."""
+        declared = []
+        for f in fields(cls):
+            unit, minimum, maximum = LIMITS.get(f.name, ("mm", 0.0, None))
+            declared.append(
+                Parameter(
+                    name=f.name, default=f.default, unit=unit, minimum=minimum, maximum=maximum
+                )
+            )
+        return tuple(declared)
+
     @classmethod
     def from_dict(cls, table: Mapping[str, Any]) -> CheckSettings:
         """Return settings from a plan's ``[checks]`` table (unknown keys refused)."""
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(table) - known)
-        if unknown:
-            raise InputError(f"checks: unknown key(s) {unknown}; known: {sorted(known)}")
+        Parameter(name="checks", type=dict, fields=cls.parameters()).check(dict(table), "plan")
         return cls(**{k: float(v) for k, v in table.items()})
+
+
+#: The unit and bounds (inclusive) of the limits that are not lengths from 0 mm up: a sweep
+#: into negative extension would check nothing, and one of step 0 would never end.
+LIMITS: dict[str, tuple[str, float, float | None]] = {
+    "cartilage_overlap": ("-", 0.0, 1.0),
+    "impingement_max_deg": ("deg", 0.0, 90.0),
+    "impingement_step_deg": ("deg", 0.01, 10.0),
+}
 
 
 def check_construct(construct: Construct, settings: CheckSettings | None = None) -> CheckTable:

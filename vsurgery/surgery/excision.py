@@ -24,7 +24,7 @@ from vsurgery.geometry.boolean import difference
 from vsurgery.geometry.transforms import frame_from_normal, unit
 from vsurgery.surgery.construct import Construct, FusedBlock
 from vsurgery.surgery.ligaments import Ligament
-from vsurgery.surgery.steps import POLES
+from vsurgery.surgery.steps import PLANE_NORMAL, PLANE_POINT, POLES
 
 #: A pole exists when the long axis lies within this angle of the pole's direction, deg.
 POLE_CONE_DEG = 75.0
@@ -41,8 +41,7 @@ def excise(
     """Return the construct without `bone` (whole), or without its part beyond a plane
     (`plane_point`, `plane_normal` (3,) mm, normal into the removed part) or a `pole` and
     `fraction` of its length."""
-    if bone is None:
-        raise InputError('excise: say which bone (bone = "scaphoid")')
+    check_excise(bone, pole, fraction, plane_point, plane_normal)
     mesh = construct.mesh(bone, "excise")
     held = {b for implant in construct.implants for screw in implant.screws for b in screw.holds}
     if bone in held:
@@ -57,6 +56,40 @@ def excise(
         construct, bone, mesh, pole, fraction, plane_point, plane_normal
     )
     return _excise_part(construct, bone, mesh, point, normal, parameters)
+
+
+def check_excise(
+    bone: str | None = None,
+    pole: str | None = None,
+    fraction: float | None = None,
+    plane_point: list[float] | None = None,
+    plane_normal: list[float] | None = None,
+) -> None:
+    """Raise `InputError` unless the parameters describe one excision: the whole bone, or
+    a cutting plane (both `plane_point` and `plane_normal`, three finite numbers each, the
+    normal not zero), or a `pole` and a `fraction` of the length between 0 and 1."""
+    if bone is None:
+        raise InputError('excise: say which bone (bone = "scaphoid")', key=("bone",))
+    plane, by_pole = (plane_point, plane_normal), (pole, fraction)
+    if any(v is not None for v in plane) and any(v is not None for v in by_pole):
+        raise InputError("excise: give a cutting plane or a pole and fraction, not both")
+    if any(v is not None for v in plane):
+        if plane_point is None or plane_normal is None:
+            raise InputError(
+                "excise: a cutting plane needs plane_point and plane_normal",
+                key=("plane_normal" if plane_normal is None else "plane_point",),
+            )
+        PLANE_POINT.check(plane_point, "excise")
+        PLANE_NORMAL.check(plane_normal, "excise")
+    elif any(v is not None for v in by_pole) and (
+        pole not in POLES or fraction is None or not 0.0 < fraction < 1.0
+    ):
+        raise InputError(
+            f"excise: a partial excision needs a pole (one of {', '.join(POLES)}) and a "
+            f"fraction of the bone's length between 0 and 1; got pole={pole!r}, "
+            f"fraction={fraction!r}",
+            key=("pole" if pole not in POLES else "fraction",),
+        )
 
 
 def _excise_whole(construct: Construct, bone: str, mesh: trimesh.Trimesh, parameters) -> Construct:
@@ -86,22 +119,8 @@ def _excise_whole(construct: Construct, bone: str, mesh: trimesh.Trimesh, parame
 
 
 def _cutting_plane(construct, bone, mesh, pole, fraction, plane_point, plane_normal):
-    if plane_point is not None or plane_normal is not None:
-        if pole is not None or fraction is not None:
-            raise InputError("excise: give a cutting plane or a pole and fraction, not both")
-        if plane_point is None or plane_normal is None:
-            raise InputError("excise: a cutting plane needs plane_point and plane_normal")
-        point = np.asarray(plane_point, dtype=np.float64)
-        normal = np.asarray(plane_normal, dtype=np.float64)
-        if point.shape != (3,) or normal.shape != (3,) or np.linalg.norm(normal) == 0:
-            raise InputError("excise: plane_point and plane_normal must be three numbers each")
-        return point, unit(normal)
-    if pole not in POLES or fraction is None or not 0.0 < fraction < 1.0:
-        raise InputError(
-            f"excise: a partial excision needs a pole (one of {', '.join(POLES)}) and a "
-            f"fraction of the bone's length between 0 and 1; got pole={pole!r}, "
-            f"fraction={fraction!r}"
-        )
+    if plane_point is not None:
+        return np.asarray(plane_point, dtype=np.float64), unit(plane_normal)
     toward = construct.frame.axis(pole)
     # The bone's length runs along its principal axis of least inertia; the scaphoid's is
     # some 60 deg from the forearm's axis, so only a nearly perpendicular one is refused.

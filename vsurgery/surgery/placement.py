@@ -82,6 +82,23 @@ def place_implant(
     )
 
 
+def check_place_implant(
+    implant: str | None = None,
+    parameters: Mapping[str, Any] | None = None,
+    *,
+    registry: Registry,
+    **others: Any,
+) -> None:
+    """Raise an error unless `implant` names an installed family and `parameters` pass its
+    declarations (an `InputError` whose key leads to the parameter)."""
+    if implant is None:
+        raise InputError('place_implant: say which implant (implant = "dorsal-spider")')
+    try:
+        registry.implant(implant).resolve(parameters)
+    except InputError as exc:
+        raise InputError(str(exc), key=("parameters", *exc.key)) from None
+
+
 def _placement(
     construct: Construct, family: ImplantFamily, values: dict, overrides: dict
 ) -> Placement:

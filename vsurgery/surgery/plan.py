@@ -7,8 +7,9 @@
     print(construct.checks.format())
 
 A plan file names the anatomy (any SOURCE an importer reads, ``wrist`` for the shipped
-one), the cartilage, the ligament set and the check limits, then one ``[[steps]]`` table
-per step: ``step`` is the step's name, every other key one of its parameters::
+one; a path is relative to the plan's folder), the cartilage, the ligament set and the
+check limits, then one ``[[steps]]`` table per step: ``step`` is the step's name, every
+other key one of its parameters::
 
     anatomy = "wrist"
     [cartilage]
@@ -17,28 +18,75 @@ per step: ``step`` is the step's name, every other key one of its parameters::
     step = "excise"
     bone = "scaphoid"
 
-Every step name and parameter is checked before the first step runs; an error in a step
-names the step's number and name.
+Everything is checked before any work starts (`SurgicalPlan.check`): the file's keys
+against `plan_schema`, each step's name and parameters against its declaration and its own
+check, the ligament set, and that the anatomy's source is there. An error names the file,
+the line and the key, and the step's number and name.
 """
 
 from __future__ import annotations
 
-import tomllib
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from vsurgery.errors import InputError, VSurgeryError
+from vsurgery.errors import InputError, UnknownNameError, VSurgeryError
+from vsurgery.plugins.types import Parameter
+from vsurgery.schema import InputFile, read_toml
 from vsurgery.surgery.cartilage import CartilageSpec
 from vsurgery.surgery.checks import CheckSettings, check_construct
 from vsurgery.surgery.construct import DEFAULT_CARTILAGE, Construct
 
 if TYPE_CHECKING:
     from vsurgery.plugins.registry import Registry
+    from vsurgery.plugins.types import SurgicalStep
 
 #: The ligament set a plan uses unless it says otherwise (``ligaments = "none"``: none).
 DEFAULT_LIGAMENTS = "wrist-carpal"
+#: The word that switches the cartilage or the ligaments off.
+NONE = "none"
+
+
+def plan_schema() -> Parameter:
+    """Return the keys of a plan file, declared (each step's own parameters are the step
+    plugin's, checked by `SurgicalPlan.check`)."""
+    spec = CartilageSpec()
+    cartilage = tuple(
+        Parameter(name=f.name, type=str)
+        if isinstance(getattr(spec, f.name), str)
+        else Parameter(name=f.name, type=list, each=Parameter(name=f.name, type=str))
+        if isinstance(getattr(spec, f.name), tuple)
+        else Parameter(name=f.name, unit="mm")
+        for f in fields(CartilageSpec)
+    )
+    return Parameter(
+        name="plan",
+        type=dict,
+        fields=(
+            Parameter(name="name", type=str, description="the plan's title"),
+            Parameter(
+                name="anatomy",
+                type=str,
+                required=True,
+                description='say which anatomy (anatomy = "wrist", or a folder or label map '
+                "relative to the plan's folder)",
+            ),
+            Parameter(name="ligaments", type=str, description='a ligament set, or "none"'),
+            Parameter(
+                name="cartilage",
+                type=dict,
+                fields=cartilage,
+                description='the cartilage layers (or cartilage = "none")',
+            ),
+            Parameter(name="checks", type=dict, fields=CheckSettings.parameters()),
+            Parameter(
+                name="steps",
+                type=list,
+                each=Parameter(name="step", type=dict, description="a [[steps]] table"),
+            ),
+        ),
+    )
 
 
 @dataclass(frozen=True)
@@ -56,6 +104,7 @@ class SurgicalPlan:
     cartilage : the cartilage layers built before the first step (None: none).
     ligaments : the name of the `LigamentSet` attached before the first step (None: none).
     checks : the limits of the checks run after the last step.
+    source : the plan file it was read from (for the lines of its errors), if any.
     """
 
     anatomy: Any
@@ -64,64 +113,112 @@ class SurgicalPlan:
     ligaments: str | None = DEFAULT_LIGAMENTS
     checks: CheckSettings = field(default_factory=CheckSettings)
     name: str = ""
+    source: InputFile | None = field(default=None, compare=False, repr=False)
 
     @classmethod
     def from_toml(cls, path: str | Path) -> SurgicalPlan:
-        """Return the plan in the TOML file `path`."""
-        path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except OSError as exc:
-            raise InputError(f"plan {path}: cannot read it ({exc.strerror})") from exc
-        except tomllib.TOMLDecodeError as exc:
-            raise InputError(f"plan {path}: not valid TOML: {exc}") from exc
-        return cls.from_dict(data, where=str(path))
+        """Return the plan in the TOML file `path`; a relative anatomy path in it is
+        relative to the file's folder."""
+        plan = read_toml(path, "plan")
+        return cls._from(plan, Path(path).parent)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], where: str = "plan") -> SurgicalPlan:
-        """Return the plan described by `data` (a plan file's tables)."""
-        known = {"name", "anatomy", "cartilage", "ligaments", "checks", "steps"}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise InputError(f"{where}: unknown key(s) {unknown}; known: {sorted(known)}")
-        if "anatomy" not in data:
-            raise InputError(f'{where}: say which anatomy (anatomy = "wrist")')
-        steps = data.get("steps", [])
-        if not isinstance(steps, Sequence) or not all(isinstance(s, Mapping) for s in steps):
-            raise InputError(f"{where}: steps must be [[steps]] tables")
-        parsed = []
-        for i, table in enumerate(steps, start=1):
+        """Return the plan described by `data` (a plan file's tables); `where` names it in
+        messages, and a relative anatomy path is relative to the working folder."""
+        return cls._from(InputFile(where, None, "", dict(data), "toml"), Path())
+
+    @classmethod
+    def _from(cls, file: InputFile, folder: Path) -> SurgicalPlan:
+        data = file.data
+        switched_off = {k for k in ("cartilage",) if data.get(k) == NONE}
+        file.check(plan_schema(), value={k: v for k, v in data.items() if k not in switched_off})
+        steps = []
+        for index, table in enumerate(data.get("steps", [])):
             if "step" not in table:
-                raise InputError(f'{where}: step {i} does not say which step (step = "...")')
-            parsed.append(
-                PlanStep(str(table["step"]), {k: v for k, v in table.items() if k != "step"})
-            )
-        cartilage = data.get("cartilage", {})
+                raise file.error(
+                    f'step {index + 1} does not say which step (step = "...")', ("steps", index)
+                )
+            if not isinstance(table["step"], str):
+                raise file.error(
+                    f"step {index + 1}: step = {table['step']!r} is not a step's name",
+                    ("steps", index, "step"),
+                )
+            steps.append(PlanStep(table["step"], {k: v for k, v in table.items() if k != "step"}))
         ligaments = data.get("ligaments", DEFAULT_LIGAMENTS)
         try:
-            return cls(
-                anatomy=data["anatomy"],
-                steps=tuple(parsed),
-                cartilage=None if cartilage == "none" else CartilageSpec.from_dict(cartilage),
-                ligaments=None if ligaments == "none" else str(ligaments),
-                checks=CheckSettings.from_dict(data.get("checks", {})),
-                name=str(data.get("name", "")),
+            cartilage = (
+                None if switched_off else CartilageSpec.from_dict(data.get("cartilage", {}))
             )
         except InputError as exc:
-            raise InputError(f"{where}: {exc}") from exc
+            raise file.located(exc, ("cartilage",)) from None
+        try:
+            checks = CheckSettings.from_dict(data.get("checks", {}))
+        except InputError as exc:
+            raise file.located(exc, ("checks",)) from None
+        return cls(
+            anatomy=source_beside(data["anatomy"], folder),
+            steps=tuple(steps),
+            cartilage=None if switched_off else cartilage,
+            ligaments=None if ligaments == NONE else ligaments,
+            checks=checks,
+            name=data.get("name", ""),
+            source=file,
+        )
+
+    def check(self, registry: Registry) -> None:
+        """Raise a `VSurgeryError` naming the step (and, for a plan file, the file, line
+        and key) unless the anatomy's source is there, the ligament set is known, and every
+        step is known and its parameters pass its declaration and its own check: everything
+        a run needs before its work starts."""
+        if isinstance(self.anatomy, str):
+            from vsurgery.anatomy.load import find_importer, looks_like_path
+
+            try:
+                find_importer(self.anatomy, registry)
+            except InputError as exc:
+                relative = self.source is not None and self.source.path is not None
+                relative &= looks_like_path(self.anatomy) and not Path(self.anatomy).is_absolute()
+                hint = "; a path in a plan is relative to the plan's folder" if relative else ""
+                raise InputError(
+                    f"{self._at(('anatomy',))}anatomy: {exc}{hint}", ("anatomy",)
+                ) from None
+        if self.ligaments is not None:
+            try:
+                registry.ligament_set(self.ligaments)
+            except UnknownNameError as exc:
+                raise UnknownNameError(f"{self._at(('ligaments',))}{exc}") from None
+        for index, planned in enumerate(self.steps):
+            where = ("steps", index)
+            named = f"step {index + 1} ({planned.step})"
+            try:
+                descriptor = registry.step(planned.step)
+            except UnknownNameError as exc:
+                raise UnknownNameError(f"{self._at((*where, 'step'))}{named}: {exc}") from None
+            try:
+                values = descriptor.resolve(planned.parameters)
+                descriptor.check(**values, **self._extra(descriptor, registry))
+            except InputError as exc:
+                message = str(exc).removeprefix(f"{planned.step}: ")
+                key = (*where, *exc.key)
+                raise InputError(f"{self._at(key)}{named}: {message}", key) from None
+            except VSurgeryError as exc:
+                raise type(exc)(f"{self._at(where)}{named}: {exc}") from None
 
     def run(self, registry: Registry, check: bool = True) -> Construct:
         """Perform every step on the anatomy and return the construct; with `check`, run
         the checks and raise `CheckFailed` on a hard failure (the construct with its table
         is on the error, as `error.construct`). `registry` provides the anatomy's importer,
-        the ligament set and the steps."""
-        steps = [(registry.step(s.step), s) for s in self._checked(registry)]
+        the ligament set and the steps. Everything is checked first (`check`)."""
+        self.check(registry)
         construct = self.start(registry)
-        for index, (descriptor, planned) in enumerate(steps, start=1):
+        for index, planned in enumerate(self.steps, start=1):
+            descriptor = registry.step(planned.step)
             values = descriptor.resolve(planned.parameters)
-            extra = {"registry": registry} if descriptor.uses_registry else {}
             try:
-                construct = descriptor.apply(construct, **values, **extra)
+                construct = descriptor.apply(
+                    construct, **values, **self._extra(descriptor, registry)
+                )
             except VSurgeryError as exc:
                 raise type(exc)(f"step {index} ({planned.step}): {exc}") from exc
         if not check:
@@ -148,14 +245,14 @@ class SurgicalPlan:
             ligaments = registry.ligament_set(self.ligaments).ligaments(anatomy)
         return Construct.from_anatomy(anatomy, self.cartilage, ligaments)
 
-    def _checked(self, registry: Registry) -> tuple[PlanStep, ...]:
-        """Return the steps after checking every name and parameter, naming the step."""
-        for index, planned in enumerate(self.steps, start=1):
-            try:
-                registry.step(planned.step).resolve(planned.parameters)
-            except VSurgeryError as exc:
-                raise type(exc)(f"step {index} ({planned.step}): {exc}") from exc
-        return self.steps
+    def _at(self, key: tuple[str | int, ...]) -> str:
+        """Return ``plan fca.toml, line 14: `` for `key` of the plan file, or nothing for a
+        plan made in Python."""
+        return f"{self.source.where(key)}: " if self.source is not None else ""
+
+    @staticmethod
+    def _extra(descriptor: SurgicalStep, registry: Registry) -> dict[str, Any]:
+        return {"registry": registry} if descriptor.uses_registry else {}
 
     def to_dict(self) -> dict[str, Any]:
         """Return the plan as plain data (what a plan file holds)."""
@@ -172,3 +269,14 @@ class SurgicalPlan:
             "checks": self.checks.__dict__,
             "steps": [{"step": s.step, **s.parameters} for s in self.steps],
         }
+
+
+def source_beside(source: str, folder: Path) -> str:
+    """Return an anatomy's `source` as a plan in `folder` means it: a path relative to the
+    plan's folder, unless it is absolute or a shipped name (a word with no folder, suffix
+    or file of that name beside the plan, such as ``wrist``)."""
+    path = Path(source)
+    beside = folder / path
+    if path.is_absolute() or not (beside.exists() or len(path.parts) > 1 or path.suffix):
+        return source
+    return str(beside)

@@ -18,7 +18,7 @@ from collections.abc import Iterator
 
 from vsurgery import hookimpl
 from vsurgery.lazy import lazy
-from vsurgery.plugins.types import Parameter, SurgicalStep
+from vsurgery.plugins.types import Parameter, SurgicalStep, vector
 
 #: The poles a partial excision can take off: the ends of a bone's long axis.
 POLES = ("distal", "proximal", "radial", "ulnar", "dorsal", "palmar")
@@ -31,7 +31,44 @@ def _bone(description: str) -> Parameter:
 
 
 def _bones(description: str) -> Parameter:
-    return Parameter(name="bones", type=list, required=True, description=description)
+    return Parameter(
+        name="bones",
+        type=list,
+        each=Parameter(name="bone", type=str),
+        required=True,
+        description=description,
+    )
+
+
+PLANE_POINT = vector("plane_point", description="partial excision: a point of the cutting plane")
+PLANE_NORMAL = vector(
+    "plane_normal",
+    direction=True,
+    description="partial excision: the plane's normal, into the part removed",
+)
+#: The overrides a plan may give of an implant's default placement
+#: (`vsurgery.surgery.implant.Placement.overridden`).
+PLACEMENT = (
+    vector("origin", description="the plate's origin"),
+    vector("shift", description="a shift of the plate's origin"),
+    vector("normal", direction=True, description="the plate's normal"),
+    vector("long_axis", direction=True, description="the plate's long axis"),
+    Parameter(name="spin_deg", unit="deg", description="a turn of the plate about its normal"),
+    Parameter(
+        name="screws",
+        type=dict,
+        each=Parameter(
+            name="screw",
+            type=dict,
+            fields=(
+                Parameter(name="tilt_deg", unit="deg"),
+                Parameter(name="azimuth_deg", unit="deg"),
+                Parameter(name="length", unit="mm", minimum=0.0),
+            ),
+        ),
+        description="per screw by name: tilt_deg, azimuth_deg, length",
+    ),
+)
 
 
 @hookimpl
@@ -54,19 +91,11 @@ def vsurgery_steps() -> Iterator[SurgicalStep]:
                 maximum=1.0,
                 description="partial excision: the share of the bone's length taken off",
             ),
-            Parameter(
-                name="plane_point",
-                type=list,
-                unit="mm",
-                description="partial excision: a point of the cutting plane (3 numbers)",
-            ),
-            Parameter(
-                name="plane_normal",
-                type=list,
-                description="partial excision: the plane's normal, into the part removed",
-            ),
+            PLANE_POINT,
+            PLANE_NORMAL,
         ),
         apply=lazy("vsurgery.surgery.excision:excise"),
+        check=lazy("vsurgery.surgery.excision:check_excise"),
     )
     yield SurgicalStep(
         name="realign",
@@ -91,11 +120,9 @@ def vsurgery_steps() -> Iterator[SurgicalStep]:
                 maximum=90.0,
                 description="the target angle (sagittal: positive is extension)",
             ),
-            Parameter(
-                name="pivot",
-                type=list,
-                unit="mm",
-                description="the centre of rotation (default: the bone's centre of volume)",
+            vector(
+                "pivot",
+                description="the centre of rotation (default: that of the joint's curvature)",
             ),
             Parameter(
                 name="overlap_tolerance",
@@ -106,6 +133,7 @@ def vsurgery_steps() -> Iterator[SurgicalStep]:
             ),
         ),
         apply=lazy("vsurgery.surgery.alignment:realign"),
+        check=lazy("vsurgery.surgery.alignment:check_realign"),
     )
     yield SurgicalStep(
         name="remove_cartilage",
@@ -131,11 +159,15 @@ def vsurgery_steps() -> Iterator[SurgicalStep]:
             ),
             Parameter(name="parameters", type=dict, description="the family's parameters"),
             Parameter(
-                name="placement", type=dict, description="overrides of the default placement"
+                name="placement",
+                type=dict,
+                fields=PLACEMENT,
+                description="overrides of the default placement",
             ),
             Parameter(name="ream", type=bool, default=True, description="cut the plate's seat"),
             Parameter(name="drill", type=bool, default=True, description="drill the screw holes"),
         ),
         apply=lazy("vsurgery.surgery.placement:place_implant"),
+        check=lazy("vsurgery.surgery.placement:check_place_implant"),
         uses_registry=True,
     )
