@@ -30,7 +30,7 @@ def checked(file: str, **settings):
         ("empty.stl", "the file is empty"),
         ("garbage.stl", "garbage.stl"),
         ("truncated.stl", "header declares 320 triangles .* holds 5101 bytes .* truncated"),
-        ("nan.obj", "1 vertex coordinate"),
+        ("nan.obj", r"vertex 7 \(counted from 0, in the file's order\) is at \(nan, 0, 1\)"),
         ("open_large.off", "the surface is open: 1 hole"),
         ("metres.stl", "looks like metres: give --units m"),
         ("pieces.off", "several large pieces"),

@@ -151,3 +151,15 @@ def test_a_bone_given_twice_or_unknown_is_refused(spheres):
             faces=lunate.faces,
             landmarks=lunate.landmarks,
         )
+
+
+def test_bones_at_one_place_give_no_frame_and_say_why():
+    # Once a division by zero: a RuntimeWarning, then a frame of NaN.
+    from vsurgery.anatomy import derive_frame
+
+    centroids = {name: np.zeros(3) for name in ("lunate", "capitate", "trapezium", "hamate")}
+    with pytest.raises(AnatomyError, match="the lunate's and the capitate's centres of volume"):
+        derive_frame(centroids, {}, side="right")
+    centroids["capitate"] = np.array([0.0, 0.0, 10.0])
+    with pytest.raises(AnatomyError, match="the hamate's and the trapezium's centres of volume"):
+        derive_frame(centroids, {}, side="right")

@@ -12,6 +12,7 @@ from vsurgery.geometry.collision import (
     Collider,
     depth_inside,
     intersects,
+    overlap_depth,
     penetration_depth,
     proximity,
 )
@@ -83,3 +84,32 @@ def test_closest_points_follow_a_mesh_changed_in_place():
     assert closest_points(box, point).distance[0] == pytest.approx(2.0)
     box.vertices = box.vertices * 2.0
     assert closest_points(box, point).distance[0] == pytest.approx(1.0)
+
+
+def test_coarse_bars_crossing_overlap_by_their_thickness():
+    # Two bars cross like a plus sign, no vertex of either inside the other: the vertices
+    # see no overlap, the solid they share is [-2, 2] x [-2, 2] x [-1.5, 1.5], whose faces
+    # x = +-2 (the second bar's) lie 2 mm deep in the first (its sides y = +-2).
+    a = Collider(trimesh.creation.box(bounds=[[-10, -2, -2], [10, 2, 2]]))
+    b = Collider(trimesh.creation.box(bounds=[[-2, -10, -1.5], [2, 10, 1.5]]))
+    assert penetration_depth(a, b) == 0.0
+    assert overlap_depth(a, b, resolution=0.5) == pytest.approx(2.0, abs=1e-9)
+
+
+def test_a_sphere_wholly_inside_another_overlaps_by_its_depth():
+    # A 2 mm sphere at x = 1 inside an 8 mm one about the origin: its point nearest the
+    # centre, (-1, 0, 0), is 8 - 1 = 7 mm inside (less the outer sphere's faceting).
+    outer = trimesh.creation.icosphere(subdivisions=4, radius=8.0)
+    inner = trimesh.creation.icosphere(subdivisions=3, radius=2.0).apply_translation([1, 0, 0])
+    a, b = Collider(outer), Collider(inner)
+    assert penetration_depth(a, b) == 0.0  # the surfaces do not cross
+    assert overlap_depth(a, b, resolution=0.5) == pytest.approx(7.0, abs=0.02)
+    assert overlap_depth(b, a, resolution=0.5) == pytest.approx(7.0, abs=0.02)
+
+
+def test_overlap_depth_of_spheres_is_the_overlap_and_zero_apart():
+    # Two 5 mm spheres 8 mm apart overlap by 2 mm; 10.5 mm apart they do not touch.
+    assert overlap_depth(Collider(sphere()), Collider(sphere(8.0)), 0.5) == pytest.approx(
+        2.0, abs=0.01
+    )
+    assert overlap_depth(Collider(sphere()), Collider(sphere(10.5)), 0.5) == 0.0

@@ -31,7 +31,7 @@ from vsurgery.anatomy.repair import (
     orient_outward,
 )
 from vsurgery.errors import AnatomyError, InputError
-from vsurgery.geometry.collision import Collider, penetration_depth
+from vsurgery.geometry.collision import Collider, intersects, overlap_depth
 
 Units = Literal["mm", "m"]
 
@@ -78,8 +78,13 @@ def check_surface(
         raise AnatomyError(f"{where}: the file holds no triangles (empty or not a surface)")
     vertices = np.asarray(mesh.vertices, dtype=np.float64)
     if not np.all(np.isfinite(vertices)):
-        bad = int((~np.isfinite(vertices).all(axis=1)).sum())
-        raise AnatomyError(f"{where}: {bad} vertex coordinate(s) are not finite (NaN or inf)")
+        bad = np.flatnonzero(~np.isfinite(vertices).all(axis=1))
+        x, y, z = vertices[bad[0]]
+        raise AnatomyError(
+            f"{where}: vertex {bad[0]} (counted from 0, in the file's order) is at ({x:g}, "
+            f"{y:g}, {z:g}), not a finite point (vertices not finite: {len(bad)} of "
+            f"{len(vertices)})"
+        )
     if settings.units == "m":
         vertices = vertices * 1000.0
         note("info", "coordinates converted from metres to mm (--units m)")
@@ -167,16 +172,17 @@ def check_surface(
 
 def check_overlaps(meshes: Mapping[str, trimesh.Trimesh], settings: ImportSettings) -> list[Note]:
     """Return warnings for bones that interpenetrate slightly; raise `AnatomyError` for
-    any pair deeper than `settings.max_overlap_mm` (python-fcl, vertex depth)."""
+    any pair deeper than `settings.max_overlap_mm`, or one inside the other (the depth
+    of the solid they share: `vsurgery.geometry.collision.overlap_depth`)."""
     colliders = {name: Collider(mesh, name) for name, mesh in meshes.items()}
     notes, refused = [], []
     for a, b in combinations(meshes, 2):
-        lo = np.maximum(meshes[a].bounds[0], meshes[b].bounds[0])
-        if np.any(lo > np.minimum(meshes[a].bounds[1], meshes[b].bounds[1])):
-            continue
-        depth = penetration_depth(colliders[a], colliders[b])
+        depth = overlap_depth(colliders[a], colliders[b], settings.max_overlap_mm)
         if depth > settings.max_overlap_mm:
-            refused.append(f"{a} and {b} by {depth:.2f} mm")
+            inner, outer = sorted((a, b), key=lambda name: meshes[name].volume)
+            inside = intersects(colliders[a], colliders[b])
+            inside = "" if inside else f" (the {inner} lies wholly inside the {outer})"
+            refused.append(f"{a} and {b} by {depth:.2f} mm{inside}")
         elif depth > 0:
             notes.append(Note("warning", f"overlaps {b} by {depth:.2f} mm (within tolerance)", a))
     if refused:

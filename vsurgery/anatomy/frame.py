@@ -42,9 +42,22 @@ DORSAL_BONES = ("capitate", "mc2", "mc3", "mc4")
 PALMAR_BONES = ("mc1", "pisiform", "trapezium")
 
 
-def _unit(v: np.ndarray) -> np.ndarray:
+def _unit(v: np.ndarray, what: str) -> np.ndarray:
+    """Return `v` scaled to unit length, or raise `AnatomyError` saying `what` has none."""
     v = np.asarray(v, dtype=np.float64)
-    return v / np.linalg.norm(v)
+    length = float(np.linalg.norm(v))
+    if not length > 1e-9:  # zero, or NaN
+        raise AnatomyError(f"anatomical frame: {what}, so it gives no direction")
+    return v / length
+
+
+def _between(centroids: Mapping[str, np.ndarray], start: str, end: str) -> np.ndarray:
+    """Return the unit direction from bone `start`'s centroid to bone `end`'s."""
+    return _unit(
+        centroids[end] - centroids[start],
+        f"the {start}'s and the {end}'s centres of volume coincide (are they one bone, in "
+        "two files?)",
+    )
 
 
 @dataclass(frozen=True, eq=False, kw_only=True)
@@ -135,9 +148,9 @@ def derive_frame(
             f"lunate to find the distal direction; the bones are {sorted(centroids)}"
         )
     if axis_bone is None:  # from the proximal to the distal row
-        distal = _unit(centroids["capitate"] - centroids["lunate"])
+        distal = _between(centroids, "lunate", "capitate")
     else:
-        distal = _unit(long_axes[axis_bone])
+        distal = _unit(long_axes[axis_bone], f"the {axis_bone}'s long axis is zero")
         # Distal points from the carpus (capitate) to the fingers; a radius lies proximal.
         toward = centroids["capitate"] - centroids[axis_bone]
         if axis_bone == "mc3":
@@ -148,14 +161,14 @@ def derive_frame(
     radial = np.zeros(3)
     for radial_bone, ulnar_bone in RADIAL_PAIRS:
         if radial_bone in centroids and ulnar_bone in centroids:
-            radial += _unit(centroids[radial_bone] - centroids[ulnar_bone])
+            radial += _between(centroids, ulnar_bone, radial_bone)
     radial -= (radial @ distal) * distal
     if np.linalg.norm(radial) < 1e-6:
         raise AnatomyError(
             f"{where}: needs a radial and an ulnar bone (radius and ulna, trapezium and "
             f"hamate, mc2 and mc5, or scaphoid and triquetrum) to find the radial direction"
         )
-    radial = _unit(radial)
+    radial = radial / np.linalg.norm(radial)
     normal = np.cross(distal, radial)
 
     dorsal_set = [centroids[b] for b in DORSAL_BONES if b in centroids]

@@ -12,8 +12,6 @@ provenance) are read back with the surfaces.
 
 from __future__ import annotations
 
-import json
-import tomllib
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
@@ -26,6 +24,8 @@ from vsurgery.anatomy.importers import SURFACE_SUFFIXES
 from vsurgery.anatomy.model import Anatomy, JointSettings, Note
 from vsurgery.anatomy.names import BONE_NAMES, canonical_name
 from vsurgery.errors import AnatomyError, InputError
+from vsurgery.plugins.types import Parameter, vector
+from vsurgery.schema import read_json, read_toml
 
 MAPPING_FILES = ("mapping.json", "mapping.toml")
 SKIP = ("", "ignore", "skip")
@@ -38,22 +38,76 @@ def surface_files(folder: Path) -> list[Path]:
     )
 
 
+#: A mapping file: file names mapped to bone names (or to "ignore").
+MAPPING = Parameter(
+    name="mapping",
+    type=dict,
+    each=Parameter(name="bone", type=str),
+    description="file names mapped to bone names",
+)
+#: What ``vsurgery anatomy import`` writes into ``anatomy.json`` (`anatomy_record`): the
+#: files, frame, points and metadata are read back; the rest is for the reader.
+ANATOMY_RECORD = Parameter(
+    name="anatomy.json",
+    type=dict,
+    fields=(
+        Parameter(name="vsurgery", type=str),
+        Parameter(name="units", type=str, choices=("mm",)),
+        Parameter(name="metadata", type=dict),
+        Parameter(
+            name="frame",
+            type=dict,
+            required=True,
+            fields=(
+                Parameter(name="side", type=str, required=True, choices=("right", "left")),
+                vector("origin", required=True),
+                *(
+                    vector(axis, unit="-", direction=True, required=True)
+                    for axis in ("distal", "radial", "dorsal")
+                ),
+            ),
+        ),
+        Parameter(
+            name="bones",
+            type=dict,
+            required=True,
+            each=Parameter(
+                name="bone",
+                type=dict,
+                fields=(
+                    Parameter(name="file", type=str, required=True),
+                    Parameter(name="points", type=dict, each=vector("point")),
+                    Parameter(name="triangles", type=int, minimum=0),
+                    Parameter(name="volume_mm3", unit="mm^3"),
+                    Parameter(name="area_mm2", unit="mm^2"),
+                    vector("centroid"),
+                    Parameter(name="inertia_axes", type=list),
+                    vector("long_axis", unit="-", direction=True),
+                ),
+            ),
+        ),
+        Parameter(name="joint_settings", type=dict),
+        Parameter(name="joints", type=list),
+        Parameter(name="log", type=list),
+    ),
+)
+
+
 def read_mapping(path: Path) -> dict[str, str]:
     """Return a mapping file's {file name: bone name}, checking the bone names."""
-    try:
-        text = path.read_text(encoding="utf-8")
-        raw = tomllib.loads(text) if path.suffix == ".toml" else json.loads(text)
-    except (OSError, ValueError) as exc:
-        raise InputError(f"mapping file {path}: cannot read it: {exc}") from exc
-    if not isinstance(raw, dict) or not all(isinstance(v, str) for v in raw.values()):
-        raise InputError(f"mapping file {path}: expected file names mapped to bone names")
+    file = (
+        read_toml(path, "mapping file")
+        if path.suffix == ".toml"
+        else read_json(path, "mapping file")
+    )
+    file.check(MAPPING)
     mapping = {}
-    for file_name, bone in raw.items():
+    for file_name, bone in file.data.items():
         name = bone if bone in SKIP else canonical_name(bone)
         if name is None:
-            raise InputError(
-                f"mapping file {path}: {bone!r} (for {file_name}) is not a bone; bones are "
-                f"{', '.join(BONE_NAMES)}"
+            raise file.error(
+                f"{bone!r} (for {file_name}) is not a bone; bones are {', '.join(BONE_NAMES)}",
+                (file_name,),
             )
         mapping[file_name] = name
     return mapping
@@ -73,6 +127,15 @@ def read_surface(path: Path) -> trimesh.Trimesh | None:
         loaded = loaded.to_mesh() if loaded.geometry else None
     if not isinstance(loaded, trimesh.Trimesh):
         return None
+    faces = np.asarray(loaded.faces)
+    bad = np.flatnonzero(np.any((faces < 0) | (faces >= len(loaded.vertices)), axis=1))
+    if len(bad):
+        corner = faces[bad[0]][(faces[bad[0]] < 0) | (faces[bad[0]] >= len(loaded.vertices))][0]
+        raise AnatomyError(
+            f"{path}: face {bad[0]} (counted from 0) uses vertex {corner}, but the file "
+            f"holds {len(loaded.vertices)} vertices (0 to {len(loaded.vertices) - 1}); "
+            f"{len(bad)} face(s) do so: the file is corrupt, export it again"
+        )
     return loaded
 
 
@@ -86,7 +149,9 @@ def _check_binary_stl_size(path: Path) -> None:
     if head[:5].lower() == b"solid" and _looks_like_text(path):
         return
     if len(head) < 84:
-        raise AnatomyError(f"{path}: a binary STL of {size} bytes, shorter than its 84-byte header")
+        raise AnatomyError(
+            f"{path}: a binary STL of {size} bytes, shorter than its 84-byte header"
+        )
     triangles = int.from_bytes(head[80:84], "little")
     expected = 84 + 50 * triangles
     if size != expected:
@@ -180,17 +245,28 @@ def load_folder(
 
 
 def _exported_record(folder: Path) -> dict | None:
-    """Return the ``anatomy.json`` that ``vsurgery anatomy import`` wrote here, if any."""
+    """Return the ``anatomy.json`` that ``vsurgery anatomy import`` wrote here, if any,
+    checked against `ANATOMY_RECORD`: its bones named, each with its file in the folder."""
     path = folder / "anatomy.json"
     if not path.is_file():
         return None
+    record = read_json(path, "import record")
+    record.check(ANATOMY_RECORD)
+    for name, bone in record.data["bones"].items():
+        if canonical_name(name) != name:
+            raise record.error(
+                f"bones.{name}: not a bone's name; bones are {', '.join(BONE_NAMES)}",
+                ("bones", name),
+            )
+        if not (folder / bone["file"]).is_file():
+            raise record.error(
+                f"bones.{name}.file: {bone['file']} is not in the folder", ("bones", name, "file")
+            )
     try:
-        record = json.loads(path.read_text(encoding="utf-8"))
-        if not isinstance(record.get("bones"), dict) or not isinstance(record.get("frame"), dict):
-            raise ValueError("no 'bones' and 'frame'")
-    except (OSError, ValueError, AttributeError) as exc:
-        raise InputError(f"{path}: not an anatomy.json written by vsurgery: {exc}") from exc
-    return record
+        _exported_frame(record.data)
+    except AnatomyError as exc:
+        raise record.error(str(exc), ("frame",)) from None
+    return record.data
 
 
 def _exported_frame(record: dict) -> AnatomicalFrame:

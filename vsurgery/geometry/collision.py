@@ -318,3 +318,36 @@ def penetration_depth(
             depth_inside(mesh_b.vertices, mesh_a).max(initial=0.0),
         )
     )
+
+
+def overlap_depth(a: Collider, b: Collider, resolution: float) -> float:
+    """Return how deep two closed surfaces interpenetrate, mm, measured on the solid they
+    share (their manifold3d intersection): the deepest point of its surface, refined to
+    edges of at most `resolution` mm, inside either surface (0 when they are apart or only
+    touch).
+
+    `penetration_depth` measures only the vertices of each surface, which is exact for fine
+    meshes but misses coarse solids that cut through each other with no vertex inside the
+    other (two bars crossing), and a surface wholly inside the other; this finds both, and
+    is never less than it.
+    """
+    from vsurgery.geometry.boolean import intersection
+
+    lo = np.maximum(a.mesh.bounds[0], b.mesh.bounds[0])
+    if np.any(lo > np.minimum(a.mesh.bounds[1], b.mesh.bounds[1])):
+        return 0.0
+    if not intersects(a, b) and not (_holds(a.mesh, b.mesh) or _holds(b.mesh, a.mesh)):
+        return 0.0
+    shared = intersection(a.mesh, b.mesh, name=f"{a.name} and {b.name}")
+    if shared.is_empty:
+        return 0.0
+    points, _ = trimesh.remesh.subdivide_to_size(shared.vertices, shared.faces, resolution)
+    deepest = np.maximum(depth_inside(points, a.mesh), depth_inside(points, b.mesh))
+    return max(float(deepest.max(initial=0.0)), penetration_depth(a, b))
+
+
+def _holds(outer: trimesh.Trimesh, inner: trimesh.Trimesh) -> bool:
+    """Whether `inner`, whose surface does not cross `outer`'s, lies inside it."""
+    if np.any(inner.bounds[0] < outer.bounds[0]) or np.any(inner.bounds[1] > outer.bounds[1]):
+        return False
+    return bool(depth_inside(inner.vertices[:1], outer)[0] > 0.0)
