@@ -1,5 +1,5 @@
 """Write an anatomy out: one STL per bone and ``anatomy.json`` (frame, landmarks, joints,
-metadata and import log), through an `OutputFolder` so a failed export leaves nothing."""
+metadata and import log), into an `OutputFolder` so a failed export leaves nothing."""
 
 from __future__ import annotations
 
@@ -63,11 +63,10 @@ def anatomy_record(anatomy: Anatomy) -> dict[str, Any]:
     }
 
 
-def write_anatomy(anatomy: Anatomy, out_dir: str | Path) -> list[Path]:
-    """Write `anatomy` into `out_dir` (one binary STL per bone, ``anatomy.json``); return
-    the written files. Files already there that this does not write are left alone."""
-    with OutputFolder(out_dir) as out:
-        for bone in anatomy:
-            bone.mesh.export(out.path(f"{bone.name}.stl"))
-        write_json(out.path("anatomy.json"), anatomy_record(anatomy))
-    return [Path(out_dir) / f"{b.name}.stl" for b in anatomy] + [Path(out_dir) / "anatomy.json"]
+def write_anatomy(anatomy: Anatomy, out: OutputFolder) -> list[Path]:
+    """Write `anatomy` into `out` (one binary STL per bone, ``anatomy.json``); return the
+    written files (relative)."""
+    for bone in anatomy:
+        bone.mesh.export(out.path(f"{bone.name}.stl"))
+    write_json(out.path("anatomy.json"), anatomy_record(anatomy))
+    return [Path(f"{b.name}.stl") for b in anatomy] + [Path("anatomy.json")]

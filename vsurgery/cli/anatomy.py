@@ -12,6 +12,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from vsurgery.cli import add_output_option
+
 SOURCE_HELP = (
     "'wrist' (the shipped wrist), 'wrist-left', a folder of one STL/PLY/OBJ/OFF per bone, "
     "or a label map (.nii, .nii.gz, .nrrd)"
@@ -34,7 +36,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "(frame, landmarks, joints with their surfaces and gaps, the import log) into DIR.",
     )
     _source_options(importing)
-    importing.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder")
+    add_output_option(importing)
     importing.set_defaults(run=run_import)
     showing = actions.add_parser(
         "show",
@@ -94,7 +96,7 @@ def run_import(args: argparse.Namespace) -> int:
     from vsurgery.anatomy.export import write_anatomy
 
     anatomy = load_from_args(args)
-    written = write_anatomy(anatomy, args.out)
+    written = write_anatomy(anatomy, args.output)
     for note in anatomy.log:
         print(note)
     print(f"wrote {len(written) - 1} bones and anatomy.json to {args.out}")
@@ -103,8 +105,10 @@ def run_import(args: argparse.Namespace) -> int:
 
 def run_show(args: argparse.Namespace) -> int:
     """Print the bone table and the log, write the picture; return 0."""
+    from vsurgery.io import check_output_file
     from vsurgery.report.render import BONE_COLOURS, Part, render_views
 
+    check_output_file(args.png, "--png")
     anatomy = load_from_args(args)
     print(bone_table(anatomy))
     for note in anatomy.log:

@@ -7,12 +7,15 @@ prints each step as it was done and the check table, and writes into DIR one STL
 parameter and check) and construct.png (dorsal, radial and palmar views, and the screws in
 their bones made see-through). A hard check
 failure prints the table and exits 2 without writing (``--write-failed`` writes anyway).
+The plan is checked whole before any work starts (`SurgicalPlan.check`).
 """
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
+
+from vsurgery.cli import add_output_option
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -27,7 +30,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "construct.json and construct.png. Examples: docs/plans/. Units: mm, deg.",
     )
     parser.add_argument("plan", type=Path, metavar="PLAN.toml", help="the plan file")
-    parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder")
+    add_output_option(parser)
     parser.add_argument(
         "--no-picture", action="store_true", help="do not draw construct.png (faster)"
     )
@@ -45,9 +48,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Perform the plan, print the steps and checks, write the outputs; return 0."""
-    from vsurgery.cli import registry_from
-    from vsurgery.io import OutputFolder
+    """Perform the plan, print the steps and checks, write the outputs; return 0 (2 when a
+    hard check failed and ``--write-failed`` wrote the construct anyway)."""
+    from vsurgery.cli import registry_from, report_error
     from vsurgery.surgery.checks import CheckFailed
     from vsurgery.surgery.export import write_construct
     from vsurgery.surgery.plan import SurgicalPlan
@@ -62,16 +65,14 @@ def run(args: argparse.Namespace) -> int:
         print(f"step {record.index} ({record.step}): {record.summary}")
     print()
     print(construct.checks.format())
-    if failure is None or args.write_failed:
-        with OutputFolder(args.out) as out:
-            written = write_construct(
-                construct,
-                out,
-                plan.to_dict() | {"file": str(args.plan)},
-                not args.no_picture,
-                picture_cartilage=not args.picture_without_cartilage,
-            )
-        print(f"wrote {len(written)} files to {args.out}")
-    if failure is not None:
+    if failure is not None and not args.write_failed:
         raise failure
-    return 0
+    written = write_construct(
+        construct,
+        args.output,
+        plan.to_dict() | {"file": str(args.plan)},
+        not args.no_picture,
+        picture_cartilage=not args.picture_without_cartilage,
+    )
+    print(f"wrote {len(written)} files to {args.out}")
+    return 0 if failure is None else report_error(failure)

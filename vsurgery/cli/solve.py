@@ -12,6 +12,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from vsurgery.cli import add_output_option
+
 DEFAULT_SOLVER = "embedded"
 
 
@@ -36,7 +38,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help=f"solver back end: embedded (built in) or calculix (runs ccx); default "
         f"{DEFAULT_SOLVER}; `vsurgery plugins` lists all",
     )
-    parser.add_argument("--out", type=Path, required=True, help="output folder")
+    add_output_option(parser)
     parser.set_defaults(run=run)
 
 
@@ -45,7 +47,6 @@ def run(args: argparse.Namespace) -> int:
     from vsurgery.cli import registry_from
     from vsurgery.errors import SolverError
     from vsurgery.fe.deck import read_deck
-    from vsurgery.io import OutputFolder
     from vsurgery.solvers.solution import write_solution_json, write_solution_vtu
 
     model = read_deck(args.deck)
@@ -55,9 +56,8 @@ def run(args: argparse.Namespace) -> int:
     if missing is not None:
         raise SolverError(f"solver {args.solver!r} cannot run here: {missing}")
     solution = solver.solve(model, registry=registry)
-    with OutputFolder(args.out) as out:
-        write_solution_vtu(model, solution, out.path("solution.vtu"))
-        write_solution_json(model, solution, out.path("solution.json"))
+    write_solution_vtu(model, solution, args.output.path("solution.vtu"))
+    write_solution_json(model, solution, args.output.path("solution.json"))
     peak = float(solution.von_mises.max())
     largest = float(abs(solution.displacement).max())
     print(
