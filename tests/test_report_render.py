@@ -108,3 +108,15 @@ def test_an_outline_is_the_shadow_of_the_solid():
     area = 0.5 * abs(np.sum(x[:-1] * y[1:] - x[1:] * y[:-1]))
     assert area == pytest.approx(24.0, rel=1e-9)
     np.testing.assert_allclose(loop[0], loop[-1])
+
+
+def test_a_title_the_font_cannot_draw_is_drawn_with_question_marks(tmp_path, caplog):
+    # A plan's name in Japanese: matplotlib warned once per glyph (warnings are errors in
+    # the tests); the picture says '?' and the log says which characters.
+    sphere = trimesh.creation.icosphere(subdivisions=2, radius=5.0)
+    path = render_views(
+        [Part(sphere, (0.9, 0.9, 0.8))], RIGHT, tmp_path / "fca.png", title="FCA 手関節 é"
+    )
+    assert path.read_bytes()[:4] == b"\x89PNG"
+    [record] = caplog.records
+    assert record.getMessage() == "fca.png: the font has no '手', '節', '関'; drawn as '?'"

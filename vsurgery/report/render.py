@@ -16,7 +16,9 @@ colour) pairs goes under the views.
 
 from __future__ import annotations
 
+import functools
 import io
+import logging
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -224,6 +226,28 @@ def outline(mesh: trimesh.Trimesh, right: np.ndarray, up: np.ndarray) -> list[np
 LABEL_CHAR_MM, LABEL_HEIGHT_MM = 1.0, 2.4
 
 
+def drawable(text: str, picture: str | Path) -> str:
+    """Return `text` (a plan's name, a folder's) with each character that the picture's
+    font cannot draw replaced by '?', saying which in the log once, rather than
+    matplotlib's warning per glyph."""
+    charmap = _font_characters()
+    missing = sorted({c for c in text if ord(c) not in charmap and not c.isspace()})
+    if not missing:
+        return text
+    logging.getLogger("vsurgery").warning(
+        "%s: the font has no %s; drawn as '?'", Path(picture).name, ", ".join(map(repr, missing))
+    )
+    return "".join("?" if c in missing else c for c in text)
+
+
+@functools.cache
+def _font_characters() -> frozenset[int]:
+    from matplotlib import font_manager, ft2font
+
+    font = ft2font.FT2Font(font_manager.findfont(font_manager.FontProperties()))
+    return frozenset(font.get_charmap())
+
+
 def _spread(labels: list[tuple[str, float, float]]) -> list[tuple[str, float, float]]:
     """Return `labels` moved up or down, by whole label heights, off the ones placed
     before them that they would overlap."""
@@ -275,12 +299,13 @@ def render_views(
             axes.plot([x0 + 2, x0 + 12], [y0 + 2, y0 + 2], color="black", linewidth=2)
             axes.text(x0 + 7, y0 + 3, "10 mm", fontsize=6, ha="center", va="bottom")
     if title:
-        figure.suptitle(title, fontsize=10)
+        figure.suptitle(drawable(title, path), fontsize=10)
     if legend:
         from matplotlib.patches import Patch
 
         handles = [
-            Patch(facecolor=colour, edgecolor="none", label=text) for text, colour in legend
+            Patch(facecolor=colour, edgecolor="none", label=drawable(text, path))
+            for text, colour in legend
         ]
         figure.legend(
             handles=handles, loc="lower center", ncol=len(handles), fontsize=7, frameon=False
