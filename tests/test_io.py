@@ -167,3 +167,19 @@ def test_json_of_numpy_and_non_finite(tmp_path):
     assert json.loads(path.read_text()) == {"u": [0, 1, 2], "bad": None, "t": [1, 2]}
     atomic_write_text(path, "replaced")
     assert path.read_text() == "replaced"
+
+
+def test_a_folder_an_earlier_vsurgery_wrote_is_replaced_too(tmp_path):
+    # Written before folders were marked: recognised by the record vsurgery wrote into it.
+    out = tmp_path / "fca"
+    out.mkdir()
+    (out / "construct.json").write_text('{"vsurgery": "0.1.0", "plan": {}}\n')
+    (out / "construct.png").write_bytes(b"\x89PNG")
+    with OutputFolder(out) as folder:
+        folder.path("construct.json").write_text("{}")
+    assert sorted(listing(out)) == [MARKER, "construct.json"]
+    # A construct.json of the user's own is not enough.
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "construct.json").write_text('{"notes": "mine"}')
+    with pytest.raises(InputError, match="holds files vsurgery did not write"):
+        OutputFolder(tmp_path / "mine").__enter__()

@@ -180,7 +180,7 @@ class OutputFolder:
         if target.exists() and not target.is_dir():
             raise InputError(f"{where}: exists and is not a folder")
         _existing_ancestor(self.given.parent, self.option, self.given)  # named as given
-        if target.is_dir() and not (target / MARKER).is_file():
+        if target.is_dir() and not written_by_vsurgery(target):
             others = sorted(p.name for p in target.iterdir())
             if others:
                 shown = ", ".join(others[:3]) + (", ..." if len(others) > 3 else "")
@@ -246,6 +246,29 @@ class OutputFolder:
             with contextlib.suppress(OSError):
                 folder.rmdir()
         self._created = []
+
+
+#: What a folder written before `MARKER` existed holds at its top: a record with this key.
+_EARLIER_RECORDS = {
+    "construct.json": "vsurgery",
+    "anatomy.json": "vsurgery",
+    "solution.json": "node_print",
+}
+
+
+def written_by_vsurgery(folder: Path) -> bool:
+    """Whether `folder` is a vsurgery output (it holds `MARKER`, or one of the records that
+    vsurgery wrote before there was one), which a new run may replace whole."""
+    if (folder / MARKER).is_file():
+        return True
+    for name, key in _EARLIER_RECORDS.items():
+        try:
+            record = json.loads((folder / name).read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            continue
+        if isinstance(record, dict) and key in record:
+            return True
+    return False
 
 
 def remove_stale_staging(parent: Path) -> list[Path]:
