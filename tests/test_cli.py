@@ -125,3 +125,28 @@ def _env_with_site(make_distribution, module: str, source: str) -> dict[str, str
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([str(info.parent), env.get("PYTHONPATH", "")])
     return env
+
+
+def test_a_library_warning_reaches_the_user_as_one_line(make_distribution):
+    env = _env_with_site(
+        make_distribution,
+        "warning_cli_mod",
+        """
+        import warnings
+
+        from vsurgery import hookimpl
+
+        @hookimpl
+        def vsurgery_implants():
+            warnings.warn("invalid value encountered in divide", RuntimeWarning)
+            yield from ()
+        """,
+    )
+    result = run_cli("plugins", env=env)
+    assert result.returncode == 0
+    assert result.stderr == (
+        "vsurgery: WARNING: invalid value encountered in divide (RuntimeWarning in "
+        "warning_cli_mod.py, line 8; please report it)\n"
+    )
+    debug = run_cli("--debug", "plugins", env=env)  # as Python shows it, with its source
+    assert "RuntimeWarning: invalid value encountered in divide" in debug.stderr
