@@ -182,3 +182,23 @@ def test_the_construct_picture_shows_the_fusion_the_implant_and_the_excision(
     # of its pixels.
     changed = np.abs(with_cartilage[..., :3] - without[..., :3]).max(axis=-1) > 0.1
     assert 0.002 < changed.mean() < 0.08
+
+
+def test_write_failed_publishes_the_failed_construct_and_still_exits_2(tmp_path, capsys):
+    # A screw tilted 18 deg in a hole whose cone is 15 deg: a hard failure of the checks.
+    plan = tmp_path / "tilted.toml"
+    plan.write_text(
+        (PLANS / "fca-dorsal.toml").read_text() + "\n[steps.placement.screws.lunate-1]\n"
+        "tilt_deg = 18.0\n"
+    )
+    out = tmp_path / "fca"
+    argv = ["plan", str(plan), "--out", str(out), "--no-picture", "--write-failed"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("vsurgery: error: 1 hard check(s) failed: screw angulation ")
+    assert "dorsal-spider / lunate-1: 18.00 deg (limit <= 15)" in err
+    data = json.loads((out / "construct.json").read_text())
+    failed = [r for r in data["construct"]["checks"] if r["status"] == "fail"]
+    assert [(r["check"], r["subject"]) for r in failed] == [
+        ("screw angulation", "dorsal-spider / lunate-1")
+    ]
