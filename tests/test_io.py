@@ -183,3 +183,11 @@ def test_a_folder_an_earlier_vsurgery_wrote_is_replaced_too(tmp_path):
     (tmp_path / "mine" / "construct.json").write_text('{"notes": "mine"}')
     with pytest.raises(InputError, match="holds files vsurgery did not write"):
         OutputFolder(tmp_path / "mine").__enter__()
+
+
+def test_the_working_folder_is_not_an_output_folder(tmp_path, monkeypatch):
+    # Swapping it out would leave the user's shell in a deleted folder.
+    monkeypatch.chdir(tmp_path)
+    for target in (".", tmp_path.parent):
+        with pytest.raises(InputError, match="holds the working folder; give a folder inside"):
+            OutputFolder(target).__enter__()

@@ -87,22 +87,24 @@ def run_interruptibly(function: Callable[[], T]) -> T:
     if threading.current_thread() is not threading.main_thread():
         return function()
     global _state
-    _state = _State()
+    signals = _state = _State()
     previous = {signum: signal.signal(signum, _handler) for signum in SIGNALS}
     try:
-        result = function()
-    except BaseException as exc:
-        if _state.signal is not None:
-            raise Interrupted(_state.signal) from exc
-        raise
+        try:
+            result = function()
+        except BaseException as exc:
+            if signals.signal is not None:
+                raise Interrupted(signals.signal) from exc
+            raise
     finally:
-        _state.stop.set()
-        if _state.watchdog is not None:
-            _state.watchdog.join()
+        signals.stop.set()
+        if signals.watchdog is not None:
+            signals.watchdog.join()
         for signum, handler in previous.items():
             signal.signal(signum, handler)
-    if _state.signal is not None:  # swallowed to the end: the output was refused
-        raise Interrupted(_state.signal)
+        _state = _State()  # what comes after the run is not interrupted
+    if signals.signal is not None:  # swallowed to the end: the output was refused
+        raise Interrupted(signals.signal)
     return result
 
 

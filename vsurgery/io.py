@@ -179,6 +179,8 @@ class OutputFolder:
             raise InputError(f"{where}: the root of a file system cannot be an output folder")
         if target.exists() and not target.is_dir():
             raise InputError(f"{where}: exists and is not a folder")
+        if Path.cwd().resolve().is_relative_to(target):
+            raise InputError(f"{where}: holds the working folder; give a folder inside it")
         _existing_ancestor(self.given.parent, self.option, self.given)  # named as given
         if target.is_dir() and not written_by_vsurgery(target):
             others = sorted(p.name for p in target.iterdir())

@@ -15,6 +15,11 @@ any work starts::
 Checks that need more than a declaration (a bone realigned relative to itself) raise an
 `InputError` whose `key` says where; `InputFile.located` puts the line in its message.
 The lines are found only when a message needs one (a JSON file is scanned for its keys).
+
+Why by hand on `Parameter` and not pydantic or msgspec: neither knows the line of a TOML or
+JSON key (both report a path), both would declare the plan's keys a second time beside the
+`Parameter`s that the steps and implant families already declare, with messages of another
+style, and either would be one more dependency for some 300 lines.
 """
 
 from __future__ import annotations
