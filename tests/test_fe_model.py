@@ -159,7 +159,7 @@ def test_inconsistent_parts_are_named_errors(make, message):
             Material("m", "linear-elastic", {"E": 1.0}),
             r"'m': linear-elastic: parameter 'nu' is required",
         ),
-        (Material("m", "linear-elastic", {"E": 1.0, "nu": 0.7}), r"'nu' = 0.7 - is above 0.5"),
+        (Material("m", "linear-elastic", {"E": 1.0, "nu": 0.7}), r"'nu' = 0.7 is above 0.5"),
         (Material("m", "neo-hookean", {"C10": 1.0, "D1": 0.0}), "D1 = 0.0 1/MPa must be positive"),
         (
             Material("m", "linear-elastic", {"E": 1, "nu": 0, "G": 1}),
