@@ -52,14 +52,7 @@ def plan_schema() -> Parameter:
     """Return the keys of a plan file, declared (each step's own parameters are the step
     plugin's, checked by `SurgicalPlan.check`)."""
     spec = CartilageSpec()
-    cartilage = tuple(
-        Parameter(name=f.name, type=str)
-        if isinstance(getattr(spec, f.name), str)
-        else Parameter(name=f.name, type=list, each=Parameter(name=f.name, type=str))
-        if isinstance(getattr(spec, f.name), tuple)
-        else Parameter(name=f.name, unit="mm")
-        for f in fields(CartilageSpec)
-    )
+    cartilage = tuple(_like(f.name, getattr(spec, f.name)) for f in fields(CartilageSpec))
     return Parameter(
         name="plan",
         type=dict,
@@ -87,6 +80,16 @@ def plan_schema() -> Parameter:
             ),
         ),
     )
+
+
+def _like(name: str, default: Any) -> Parameter:
+    """Return the declaration of a [cartilage] key whose default is `default`: text, a
+    list of text (the joint kinds), or a thickness in mm (the spec checks the values)."""
+    if isinstance(default, str):
+        return Parameter(name=name, type=str)
+    if isinstance(default, tuple):
+        return Parameter(name=name, type=list, each=Parameter(name=name, type=str))
+    return Parameter(name=name, unit="mm")
 
 
 @dataclass(frozen=True)
@@ -131,8 +134,11 @@ class SurgicalPlan:
     @classmethod
     def _from(cls, file: InputFile, folder: Path) -> SurgicalPlan:
         data = file.data
-        switched_off = {k for k in ("cartilage",) if data.get(k) == NONE}
-        file.check(plan_schema(), value={k: v for k, v in data.items() if k not in switched_off})
+        no_cartilage = data.get("cartilage") == NONE
+        file.check(
+            plan_schema(),
+            {k: v for k, v in data.items() if not (no_cartilage and k == "cartilage")},
+        )
         steps = []
         for index, table in enumerate(data.get("steps", [])):
             if "step" not in table:
@@ -148,7 +154,7 @@ class SurgicalPlan:
         ligaments = data.get("ligaments", DEFAULT_LIGAMENTS)
         try:
             cartilage = (
-                None if switched_off else CartilageSpec.from_dict(data.get("cartilage", {}))
+                None if no_cartilage else CartilageSpec.from_dict(data.get("cartilage", {}))
             )
         except InputError as exc:
             raise file.located(exc, ("cartilage",)) from None
@@ -159,7 +165,7 @@ class SurgicalPlan:
         return cls(
             anatomy=source_beside(data["anatomy"], folder),
             steps=tuple(steps),
-            cartilage=None if switched_off else cartilage,
+            cartilage=cartilage,
             ligaments=None if ligaments == NONE else ligaments,
             checks=checks,
             name=data.get("name", ""),
