@@ -130,18 +130,18 @@ class Parameter:
         if self.type in (float, int):
             numbers = Integral if self.type is int else Real
             if isinstance(value, bool) or not isinstance(value, numbers):
-                yield (), f"is {value!r}; expected {self.expected()}"
+                yield (), f"is {_shown(value)}; expected {self.expected()}"
             elif not math.isfinite(value):
-                yield (), f"is {value!r}; expected a finite number"
+                yield (), f"is {_shown(value)}; expected a finite number"
             elif self.minimum is not None and value < self.minimum:
                 yield (), f"= {value}{self._in_unit()} is below {self.minimum}"
             elif self.maximum is not None and value > self.maximum:
                 yield (), f"= {value}{self._in_unit()} is above {self.maximum}"
         elif self.choices:
             if value not in self.choices:
-                yield (), f"is {value!r}; expected one of {list(self.choices)}"
+                yield (), f"is {_shown(value)}; expected one of {list(self.choices)}"
         elif not _is_a(value, self.type):
-            yield (), f"is {value!r}; expected {self.expected()}"
+            yield (), f"is {_shown(value)}; expected {self.expected()}"
         elif self.type is list:
             yield from self._list_problems(list(value))
         elif self.fields is not None:
@@ -152,15 +152,15 @@ class Parameter:
 
     def _list_problems(self, items: list) -> Iterator[tuple[tuple[str | int, ...], str]]:
         if self.length is not None and len(items) != self.length:
-            yield (), f"is {items!r}; expected {self.expected()}"
+            yield (), f"is {_shown(items)}; expected {self.expected()}"
             return
         if self.each is None:
             return
         if self.each.type not in (list, dict):  # a point or a list of names: say it whole
             if any(True for item in items for _ in self.each.problems(item)):
-                yield (), f"is {items!r}; expected {self.expected()}"
+                yield (), f"is {_shown(items)}; expected {self.expected()}"
             elif self.nonzero and not any(items):
-                yield (), f"is {items!r}; a direction cannot be zero"
+                yield (), f"is {_shown(items)}; a direction cannot be zero"
             return
         for index, item in enumerate(items):
             yield from (((index, *path), p) for path, p in self.each.problems(item))
@@ -223,6 +223,17 @@ def key_name(path: Sequence[str | int]) -> str:
         word = key if re.fullmatch(r"[A-Za-z0-9_-]+", key) else json.dumps(key)  # TOML's quoting
         text += f".{word}" if text else word
     return text
+
+
+def _shown(value: Any) -> str:
+    """Return `value` as a message quotes it: as the user wrote it (an array as a list),
+    cut short past 80 characters."""
+    if hasattr(value, "tolist"):
+        value = value.tolist()
+    elif isinstance(value, list):
+        value = [v.tolist() if hasattr(v, "tolist") else v for v in value]
+    text = repr(value)
+    return text if len(text) <= 80 else text[:76] + " ..."
 
 
 def _is_a(value: Any, kind: type) -> bool:
