@@ -108,7 +108,7 @@ class InputFile:
 def read_toml(path: str | Path, what: str) -> InputFile:
     """Return the TOML file `path` (a `what`, for messages) read, or raise `InputError`."""
     path = Path(path)
-    text = _read_text(path, what)
+    text = read_text(path, what)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -128,7 +128,7 @@ def read_json(path: str | Path, what: str) -> InputFile:
     """Return the JSON file `path` (a `what`, for messages) read, or raise `InputError`;
     a key given twice in one object is refused (JSON readers keep either)."""
     path = Path(path)
-    text = _read_text(path, what)
+    text = read_text(path, what)
     try:
         data = json.loads(text, object_pairs_hook=_refuse_repeats)
     except json.JSONDecodeError as exc:
@@ -141,7 +141,9 @@ def read_json(path: str | Path, what: str) -> InputFile:
     return InputFile(what, path, text, data, "json")
 
 
-def _read_text(path: Path, what: str) -> str:
+def read_text(path: Path, what: str) -> str:
+    """Return the UTF-8 text of the file `path` (a `what`), or raise `InputError` saying
+    why it cannot be read: missing, a folder, unreadable, or not UTF-8 (which byte, where)."""
     try:
         raw = path.read_bytes()
     except FileNotFoundError:

@@ -63,6 +63,12 @@ def main() -> None:
         write(users / name / "seg_08.off", sphere(centre=(12.0, 0.0, 0.0)))
         (users / name / "mapping.json").write_text(text)
 
+    # A label table in Latin-1 beside an image it is never read with (the table comes first).
+    labels = users / "label-map"
+    labels.mkdir(exist_ok=True)
+    (labels / "hand.nii").write_bytes(b"not an image: the table is refused before it is read\n")
+    (labels / "labels-latin-1.txt").write_bytes(b"1 radius\n2 lunatum\n3 os_pisiforme\n4 p\xe9\n")
+
     wrong = HERE / "2-silently-wrong"
     # Two coarse bars that cross like a plus sign, 2 mm into each other: no vertex of either
     # lies inside the other, so a check of vertex depths sees no overlap.

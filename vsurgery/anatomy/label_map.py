@@ -29,6 +29,7 @@ from vsurgery.anatomy.model import Anatomy, JointSettings, Note
 from vsurgery.anatomy.names import canonical_name
 from vsurgery.errors import AnatomyError, InputError
 from vsurgery.geometry.fields import decimate, smooth
+from vsurgery.schema import read_text
 
 #: Default mean edge of the surfaces, mm.
 TARGET_EDGE_MM = 0.8
@@ -71,10 +72,7 @@ def read_volume(path: Path) -> tuple[np.ndarray, np.ndarray]:
 
 def read_label_table(path: Path) -> dict[int, str]:
     """Return {label value: name} from a JSON or text label table."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"label table {path}: cannot read it: {exc}") from exc
+    text = read_text(path, "label table")
     if path.suffix == ".json":
         try:
             return {int(k): str(v) for k, v in json.loads(text).items()}
