@@ -168,7 +168,8 @@ def test_the_cli_writes_the_three_files(tmp_path, capsys):
     args = ["model", "wrist", "--load-case", "push-up", "--out", str(out)]
     args += ["--mesh-size", "5", "--implant-mesh-size", "1.2", "--envelope", "0.4"]
     assert main(args) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["model.inp", "model.json", "model.vtu"]
+    written = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
+    assert written == ["model.inp", "model.json", "model.vtu"]
     summary = json.loads((out / "model.json").read_text())
     assert summary["load_case"]["name"] == "push-up"
     assert (

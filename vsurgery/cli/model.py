@@ -13,11 +13,12 @@ cell data, named in model.json) and ``model.json`` (`vsurgery.model.summary`).
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``model`` subcommand."""
+    from vsurgery.cli import add_output_option
+
     parser = subparsers.add_parser(
         "model",
         help="build the FE model of a construct under a load case",
@@ -32,7 +33,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--load-case", required=True, metavar="NAME", help="a load case (`vsurgery plugins`)"
     )
-    parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder")
+    add_output_option(parser)
     parser.add_argument(
         "--mesh-size",
         type=float,
@@ -105,9 +106,9 @@ def construct_of(source: str, registry):
 def run(args: argparse.Namespace) -> int:
     """Build the model and write its files; return 0."""
     from vsurgery.cli import registry_from
-    from vsurgery.model.build import ModelSettings
+    from vsurgery.model.build import ModelSettings, build_model
     from vsurgery.model.materials import MaterialLibrary
-    from vsurgery.model.output import build_and_write
+    from vsurgery.model.output import write_model
 
     implant = args.implant_mesh_size
     if implant is None:
@@ -123,9 +124,8 @@ def run(args: argparse.Namespace) -> int:
     # Names first: an unknown load case or parameter is said before any meshing.
     registry.load_case(args.load_case).resolve(parameters)
     construct, plan = construct_of(args.source, registry)
-    built = build_and_write(
-        construct, registry, args.load_case, parameters, settings, args.out, source=plan
-    )
+    built = build_model(construct, registry, args.load_case, parameters, settings)
+    write_model(built, args.output.path("."), plan)
     totals = built.model
     print(
         f"{args.load_case} on {plan.get('name') or args.source}: {totals.n_elements} elements, "

@@ -15,8 +15,8 @@ import numpy as np
 
 from vsurgery.fe.deck.writer import write_deck
 from vsurgery.fe.vtk import write_vtu
-from vsurgery.io import OutputFolder, atomic_write_text, write_json
-from vsurgery.model.build import BuiltModel, ModelSettings, build_model
+from vsurgery.io import atomic_write_text, write_json
+from vsurgery.model.build import BuiltModel
 from vsurgery.model.summary import model_summary
 
 
@@ -40,8 +40,9 @@ def cell_codes(built: BuiltModel) -> tuple[dict[str, np.ndarray], dict[str, list
 
 
 def write_model(built: BuiltModel, folder: Path, source: Mapping[str, Any] | None = None) -> dict:
-    """Write model.inp, model.vtu and model.json of `built` into `folder` (a staging folder
-    of `OutputFolder`); return model.json's data."""
+    """Write model.inp, model.vtu and model.json of `built` into `folder` (the staging
+    folder of an open `vsurgery.io.OutputFolder`: all three appear together or none);
+    return model.json's data."""
     summary = model_summary(built)
     codes, names = cell_codes(built)
     summary["vtu_codes"] = names
@@ -52,19 +53,3 @@ def write_model(built: BuiltModel, folder: Path, source: Mapping[str, Any] | Non
     write_json(folder / "model.json", summary)
     return summary
 
-
-def build_and_write(
-    construct,
-    registry: Any,
-    load_case: str,
-    parameters: Mapping[str, Any] | None,
-    settings: ModelSettings,
-    out: Path,
-    source: Mapping[str, Any] | None = None,
-) -> BuiltModel:
-    """Build the model of `construct` under `load_case` and write its files into `out`
-    (nothing is written if any step fails); return the built model."""
-    built = build_model(construct, registry, load_case, parameters, settings)
-    with OutputFolder(out) as staged:
-        write_model(built, staged.path("."), source)
-    return built
