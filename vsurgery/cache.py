@@ -44,11 +44,16 @@ def content_key(parts: Iterable[bytes | str | np.ndarray]) -> str:
     return digest.hexdigest()[:32]
 
 
+def cache_path(name: str, key: str) -> Path:
+    """Return where the entry `name`-`key` is (or would be) stored."""
+    return cache_folder() / f"{name}-{key}.npz"
+
+
 def cached_arrays(
     name: str, key: str, compute: Callable[[], dict[str, np.ndarray]]
 ) -> dict[str, np.ndarray]:
     """Return the arrays stored under `name`-`key`, computing and storing them if absent."""
-    path = cache_folder() / f"{name}-{key}.npz"
+    path = cache_path(name, key)
     if path.is_file():
         try:
             with np.load(path) as stored:

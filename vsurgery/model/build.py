@@ -40,7 +40,7 @@ from vsurgery.model.implants import BOND_MM, ImplantSettings, model_implant, scr
 from vsurgery.model.joints import CONTACT, TIE, JointSettings, model_joint, treatments
 from vsurgery.model.ligaments import SPRINGS_PER_LIGAMENT, add_ligament
 from vsurgery.model.materials import CARTILAGE_E, MaterialLibrary
-from vsurgery.model.parts import MeshedPart, mesh_bone, mesh_solid
+from vsurgery.model.parts import MeshJob, mesh_parts
 
 #: The mesh sizes a model may be built at, mm: below, a wrist has millions of elements;
 #: above, a 2.6 mm cortex has no element through it.
@@ -63,6 +63,7 @@ class ModelSettings:
     implants : the plate-bone contact (`ImplantSettings`)
     joint_model : the name of the `JointModel` plugin to use; "auto" takes the one whose
         region is the anatomy's (none found: the defaults alone), "none" none
+    workers : processes meshing bodies side by side (None: one per core, at most 2)
     """
 
     mesh_size: float = 1.8
@@ -75,6 +76,7 @@ class ModelSettings:
     joints: JointSettings = field(default_factory=JointSettings)
     implants: ImplantSettings = field(default_factory=ImplantSettings)
     joint_model: str = "auto"
+    workers: int | None = None
 
     def __post_init__(self) -> None:
         lo, hi = MESH_SIZE_RANGE
@@ -130,6 +132,8 @@ class BuiltModel:
     records: Mapping[str, Any]
     materials: Mapping[str, Any]
     seconds: Mapping[str, float]
+    load_shares: Mapping[str, Any] = field(default_factory=dict)
+    literature: Mapping[str, Any] = field(default_factory=dict)
 
 
 def find_joint_model(registry: Any, construct, name: str):
@@ -178,23 +182,34 @@ def build_model(
     lap("treat")
 
     builder = ModelBuilder(construct, settings.materials.materials)
+    jobs, anchors = [], []
     for bone, surface in construct.bones.items():
-        part = mesh_bone(
-            bone,
-            surface,
-            construct.original(bone),
-            settings.mesh_size,
-            settings.envelope,
-            settings.cortex,
+        jobs.append(
+            MeshJob(
+                bone,
+                "bone",
+                surface,
+                settings.mesh_size,
+                settings.envelope,
+                construct.original(bone),
+                settings.cortex,
+            )
         )
-        builder.add_part(part, bone)
+        anchors.append(bone)
+    implant_size = settings.implant_mesh_size
+    implant_envelope = min(settings.envelope, 0.25 * implant_size)
     for implant in construct.implants:
         anchor = implant.seat_bones[0] if implant.seat_bones else ""
-        builder.add_part(_solid(implant.family, "plate", implant.plate, settings), anchor)
+        jobs.append(
+            MeshJob(implant.family, "plate", implant.plate, implant_size, implant_envelope)
+        )
+        anchors.append(anchor)
         for screw in implant.screws:
-            builder.add_part(
-                _solid(screw_body(implant, screw), "screw", screw.solid(), settings), anchor
-            )
+            name = screw_body(implant, screw)
+            jobs.append(MeshJob(name, "screw", screw.solid(), implant_size, implant_envelope))
+            anchors.append(anchor)
+    for part, anchor in zip(mesh_parts(jobs, settings.workers), anchors, strict=True):
+        builder.add_part(part, anchor)
     layers_meshed = _mesh_cartilage(builder, construct, treated, settings)
     lap("mesh")
 
@@ -250,12 +265,9 @@ def build_model(
         records=records,
         materials=materials,
         seconds=seconds,
+        load_shares={} if joint_model is None else dict(joint_model.load_shares),
+        literature={} if joint_model is None else dict(joint_model.literature),
     )
-
-
-def _solid(name: str, kind: str, surface, settings: ModelSettings) -> MeshedPart:
-    size = settings.implant_mesh_size
-    return mesh_solid(name, kind, surface, size, min(settings.envelope, 0.25 * size))
 
 
 def _mesh_cartilage(builder: ModelBuilder, construct, treated, settings) -> list[dict]:
@@ -298,7 +310,3 @@ def _mesh_cartilage(builder: ModelBuilder, construct, treated, settings) -> list
                 }
             )
     return out
-
-
-def _part_of(builder: ModelBuilder, bone: str) -> MeshedPart:
-    return builder.parts[bone]

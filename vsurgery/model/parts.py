@@ -10,24 +10,33 @@ is meshed once (`vsurgery.cache`).
 
 from __future__ import annotations
 
+import os
+import pickle
+import subprocess
+import sys
+import tempfile
+import time
 from dataclasses import dataclass
 from functools import cached_property
 from importlib import metadata
+from typing import Any
 
 import numpy as np
 import trimesh
 
-from vsurgery.cache import cached_arrays, content_key
-from vsurgery.errors import ModelError
+from vsurgery.cache import cache_path, cached_arrays, content_key
+from vsurgery.errors import ModelError, VSurgeryError
 from vsurgery.fe.elements import ELEMENT_TYPES
 from vsurgery.geometry.boolean import GeometryError, intersection
 from vsurgery.model.cortex import cancellous_core
-from vsurgery.model.tetmesh import TET_EDGES, TetMesh, boundary_faces, refine, tetrahedralize
+from vsurgery.model.tetmesh import TetMesh, boundary_faces, refine, tetrahedralize
 
 C3D10 = ELEMENT_TYPES["C3D10"]
 #: Bumped whenever meshing changes what it returns for the same inputs (stale cache
 #: entries are then never read).
 MESHING_VERSION = "1"
+#: The cache entries' name (`vsurgery.cache`).
+CACHE_NAME = "tetmesh"
 
 
 @dataclass(frozen=True, eq=False)
@@ -100,17 +109,62 @@ def _mesher_version() -> str:
         return "wildmeshing ?"
 
 
-def _cached_mesh(
-    what: str, parts: list, compute, name: str
-) -> TetMesh:  # parts: what the mesh depends on
-    key = content_key([MESHING_VERSION, _mesher_version(), what, *parts])
+@dataclass(frozen=True, eq=False)
+class MeshJob:
+    """One body to mesh: a bone (`kind` ``bone``, with its `original` surface and `cortex`
+    thickness: `mesh_bone`) or a plate or screw (`mesh_solid`)."""
 
-    def arrays() -> dict[str, np.ndarray]:
-        mesh = compute()
-        return {"nodes": mesh.nodes, "tets": mesh.tets, "region": mesh.region}
+    name: str
+    kind: str
+    surface: trimesh.Trimesh
+    max_edge: float
+    envelope: float
+    original: trimesh.Trimesh | None = None
+    cortex: float = 0.0
 
-    stored = cached_arrays("tetmesh", key, arrays)
-    return TetMesh(stored["nodes"], stored["tets"].astype(np.int64), stored["region"])
+    @property
+    def key(self) -> str:
+        """The content hash of everything the mesh depends on (its cache key)."""
+        parts = [np.asarray(self.surface.vertices), np.asarray(self.surface.faces)]
+        if self.original is not None:
+            parts += [np.asarray(self.original.vertices), np.asarray(self.original.faces)]
+        settings = f"{self.kind} {self.max_edge} {self.envelope} {self.cortex}"
+        return content_key([MESHING_VERSION, _mesher_version(), settings, *parts])
+
+    @property
+    def cached(self) -> bool:
+        """Whether the mesh is in the cache already."""
+        return cache_path(CACHE_NAME, self.key).is_file()
+
+    def compute(self) -> TetMesh:
+        """Mesh the body (no cache)."""
+        inner = []
+        if self.kind == "bone":
+            assert self.original is not None
+            core = cancellous_core(self.original, self.cortex)
+            if core is not None:
+                try:
+                    core = intersection(core, self.surface, name=f"{self.name} core")
+                except GeometryError as exc:
+                    raise ModelError(
+                        f"{self.name}: cannot cut its cancellous core: {exc}"
+                    ) from None
+                if core.volume > 0.0:
+                    inner = [core]
+        linear = tetrahedralize(self.surface, inner, self.max_edge, self.envelope, self.name)
+        return refine(linear, self.max_edge)
+
+    def run(self) -> MeshedPart:
+        """Return the meshed part, from the cache or meshed now (and cached)."""
+
+        def arrays() -> dict[str, np.ndarray]:
+            mesh = self.compute()
+            return {"nodes": mesh.nodes, "tets": mesh.tets, "region": mesh.region}
+
+        stored = cached_arrays(CACHE_NAME, self.key, arrays)
+        linear = TetMesh(stored["nodes"], stored["tets"].astype(np.int64), stored["region"])
+        regions = ("cortical", "cancellous") if self.kind == "bone" else (self.kind,)
+        return _part(self.name, self.kind, linear, regions)
 
 
 def mesh_bone(
@@ -125,29 +179,7 @@ def mesh_bone(
     had before surgery (`original`, where it now lies) and the cancellous core inside,
     within the bone after surgery (`surface`: drilled and reamed), both regions in one
     conforming mesh with no edge longer than `max_edge` mm."""
-
-    def compute() -> TetMesh:
-        core = cancellous_core(original, cortex)
-        inner = []
-        if core is not None:
-            try:
-                core = intersection(core, surface, name=f"{name} core")
-            except GeometryError as exc:
-                raise ModelError(f"{name}: cannot cut its cancellous core: {exc}") from None
-            if core.volume > 0.0:
-                inner = [core]
-        linear = tetrahedralize(surface, inner, max_edge, envelope, name)
-        return refine(linear, max_edge)
-
-    depends = [
-        np.asarray(surface.vertices),
-        np.asarray(surface.faces),
-        np.asarray(original.vertices),
-        np.asarray(original.faces),
-        f"{max_edge} {envelope} {cortex}",
-    ]
-    linear = _cached_mesh("bone", depends, compute, name)
-    return _part(name, "bone", linear, ("cortical", "cancellous"))
+    return MeshJob(name, "bone", surface, max_edge, envelope, original, cortex).run()
 
 
 def mesh_solid(
@@ -155,18 +187,76 @@ def mesh_solid(
 ) -> MeshedPart:
     """Return the closed solid `surface` (a plate, a screw) meshed in one region called
     `kind`, no edge longer than `max_edge` mm."""
-
-    def compute() -> TetMesh:
-        return refine(tetrahedralize(surface, (), max_edge, envelope, name), max_edge)
-
-    depends = [
-        np.asarray(surface.vertices),
-        np.asarray(surface.faces),
-        f"{max_edge} {envelope}",
-    ]
-    return _part(name, kind, _cached_mesh(kind, depends, compute, name), (kind,))
+    return MeshJob(name, kind, surface, max_edge, envelope).run()
 
 
-def shaft_edges() -> np.ndarray:
-    """The six corner pairs of a C3D10's edges, in its mid-side order."""
-    return TET_EDGES
+def mesh_parts(jobs: list[MeshJob], workers: int | None = None) -> list[MeshedPart]:
+    """Return the parts of `jobs`, in order.
+
+    Those not in the cache are meshed first by `workers` processes side by side (default:
+    one per core, at most 2: fTetWild keeps about one core busy per body), each a fresh
+    ``python -m vsurgery.model.parts`` that meshes one body into the cache; then every
+    part is read from the cache (or meshed here, if the cache cannot be written).
+    """
+    workers = min(2, os.cpu_count() or 1) if workers is None else workers
+    todo = [job for job in jobs if not job.cached]
+    if workers > 1 and len(todo) > 1:
+        # Largest first, so that the workers finish together.
+        todo.sort(key=lambda job: -len(job.surface.faces))
+        _mesh_in_workers(todo, workers)
+    return [job.run() for job in jobs]
+
+
+def _mesh_in_workers(jobs: list[MeshJob], workers: int) -> None:
+    """Mesh `jobs` into the cache in up to `workers` child processes at a time."""
+    waiting = list(jobs)
+    running: list[tuple[MeshJob, subprocess.Popen, Any]] = []
+    try:
+        while waiting or running:
+            while waiting and len(running) < workers:
+                job = waiting.pop(0)
+                # What the child says goes to a file: a full pipe would stall it.
+                log = tempfile.TemporaryFile()
+                child = subprocess.Popen(
+                    [sys.executable, "-m", "vsurgery.model.parts"],
+                    stdin=subprocess.PIPE,
+                    stdout=subprocess.DEVNULL,
+                    stderr=log,
+                )
+                child.stdin.write(pickle.dumps(job))
+                child.stdin.close()
+                running.append((job, child, log))
+            # Wait for whichever finishes first.
+            while all(c.poll() is None for _, c, _ in running):
+                time.sleep(0.05)
+            for entry in list(running):
+                job, child, log = entry
+                if child.poll() is None:
+                    continue
+                running.remove(entry)
+                log.seek(0)
+                error = log.read().decode(errors="replace").strip()
+                log.close()
+                if child.returncode != 0:
+                    last = error.splitlines()[-1] if error else f"exit {child.returncode}"
+                    raise ModelError(f"{job.name}: meshing failed: {last}")
+    finally:
+        for _, child, log in running:
+            child.kill()
+            child.wait()
+            log.close()
+
+
+def _worker() -> int:
+    """Mesh the pickled `MeshJob` on standard input into the cache (``python -m``)."""
+    job = pickle.loads(sys.stdin.buffer.read())
+    try:
+        job.run()
+    except VSurgeryError as exc:
+        print(f"{exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(_worker())
