@@ -51,14 +51,17 @@ class JointSettings:
     stiffness : MPa/mm, the contact penalty between cartilage layers: pressure per mm of
         overclosure, stiff against the layers' own compliance (E / t is about 2 MPa/mm for
         0.8 mm of cartilage) yet far below bone's
-    adjust : mm, initial gaps up to this are closed before the solve
+    adjust : mm, initial gaps up to this are closed before the solve by moving the slave
+        nodes onto the master; 0 by default: where the two layers overlap (a fixed
+        thickness in a narrow joint) the move would crush the slave's wedges (ccx then
+        stops on a nonpositive Jacobian); layers that meet need none
     tie_margin : mm, a tie bonds slave nodes up to its joint's gap (the 90th percentile
         of its joint surfaces' gaps) plus this
     """
 
     friction: float = 0.02
     stiffness: float = 50.0
-    adjust: float = 0.05
+    adjust: float = 0.0
     tie_margin: float = 0.3
 
 
