@@ -62,6 +62,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="the cartilage's constants: the study's Table 1 (default) or its Eq. 1",
     )
     parser.add_argument(
+        "--solve",
+        nargs="?",
+        const="embedded",
+        default=None,
+        metavar="SOLVER",
+        help="also solve the model (embedded, the default, or calculix) and write "
+        "solution.vtu, solution.json and evaluation.json (joint forces, load shares, implant "
+        "stresses)",
+    )
+    parser.add_argument(
+        "--artefact-filter",
+        choices=("interface", "percentile", "none"),
+        default="interface",
+        help="which implant elements the filtered peak stress leaves out: those above 500 MPa "
+        "at the bonded plate-screw interface (the study's rule, default), those above the "
+        "99th percentile, or none",
+    )
+    parser.add_argument(
         "--parameter",
         "-p",
         action="append",
@@ -106,9 +124,11 @@ def construct_of(source: str, registry):
 def run(args: argparse.Namespace) -> int:
     """Build the model and write its files; return 0."""
     from vsurgery.cli import registry_from
+    from vsurgery.errors import SolverError
     from vsurgery.model.build import ModelSettings, build_model
     from vsurgery.model.materials import MaterialLibrary
-    from vsurgery.model.output import write_model
+    from vsurgery.model.output import write_model, write_solution
+    from vsurgery.report.evaluation import ArtefactFilter, summary_line
 
     implant = args.implant_mesh_size
     if implant is None:
@@ -123,14 +143,29 @@ def run(args: argparse.Namespace) -> int:
     parameters = parse_parameters(args.parameter)
     # Names first: an unknown load case or parameter is said before any meshing.
     registry.load_case(args.load_case).resolve(parameters)
+    solver = None
+    if args.solve is not None:
+        solver = registry.solver(args.solve)
+        missing = solver.available()
+        if missing is not None:
+            raise SolverError(f"solver {args.solve!r} cannot run here: {missing}")
     construct, plan = construct_of(args.source, registry)
     built = build_model(construct, registry, args.load_case, parameters, settings)
     write_model(built, args.output.path("."), plan)
+    if solver is not None:
+        solution = solver.solve(built.model, registry=registry)
+        evaluation = write_solution(
+            built, solution, args.output.path("."), ArtefactFilter(rule=args.artefact_filter)
+        )
+        print(summary_line(evaluation))
     totals = built.model
     print(
         f"{args.load_case} on {plan.get('name') or args.source}: {totals.n_elements} elements, "
         f"{totals.n_nodes} nodes, {len(totals.springs)} spring sets, {len(totals.ties)} ties, "
         f"{len(totals.contacts)} contact pairs; meshed in {built.seconds['mesh']:.1f} s"
     )
-    print(f"wrote {args.out / 'model.inp'}, model.vtu and model.json")
+    written = "model.inp, model.vtu, model.json"
+    if solver is not None:
+        written += ", solution.vtu, solution.json, evaluation.json"
+    print(f"wrote {written} to {args.out}")
     return 0

@@ -518,11 +518,19 @@ class JointModel(Parametrised):
     (the wrist's TFCC springs, its collateral ligaments as rigid connectors, springs in
     the space of an excised scaphoid). A model whose anatomy's ``region`` metadata is
     `region` uses it unless told otherwise.
+
+    `load_shares` names the groups a solution is read in (`vsurgery.report.evaluation`):
+    group -> member -> its sources, each a bone pair ``("radius", "lunate")`` (the joint's
+    force on the second bone) or a boundary node set (its reaction); `literature` gives,
+    per group, the published shares (percent) to compare with, each alternative applying
+    when its members are those present (the healthy wrist's, say).
     """
 
     region: str
     treat: TreatJoint = field(repr=False)
     extras: AddJointParts | None = field(repr=False, default=None)
+    load_shares: Mapping[str, Mapping[str, tuple[Any, ...]]] = field(default_factory=dict)
+    literature: Mapping[str, Sequence[Mapping[str, float]]] = field(default_factory=dict)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -18,6 +18,27 @@ from vsurgery.plugins.types import Importer, JointModel, LigamentSet, LoadCase, 
 #: The names that mean the shipped wrist wherever a SOURCE is expected.
 WRIST_SOURCES = {"wrist": "right", "wrist-right": "right", "wrist-left": "left"}
 
+#: How a solved wrist is read (`vsurgery.report.evaluation`): the axial force through the
+#: distal radius and ulna (their supports' reactions), and through the joints of the carpus
+#: with the forearm: radioscaphoid (healthy) or the springs in the scaphoid's place (after
+#: a scaphoidectomy), radiolunate, and the TFCC (ulna to lunate and triquetrum).
+LOAD_SHARES = {
+    "radius_ulna": {"radius": ("radius-proximal-end",), "ulna": ("ulna-proximal-end",)},
+    "carpus": {
+        "radioscaphoid": (("radius", "scaphoid"),),
+        "scaphoid-springs": (("radius", "trapezium"), ("radius", "trapezoid")),
+        "radiolunate": (("radius", "lunate"),),
+        "TFCC": (("ulna", "lunate"), ("ulna", "triquetrum")),
+    },
+}
+#: Cadaver load sharing of the healthy wrist, percent (the reference study's summary of
+#: the literature; after FCA it reports only that the scaphoid fossa's share drops sharply
+#: and the lunate fossa carries most, so no numbers are compared there).
+LOAD_SHARE_LITERATURE = {
+    "radius_ulna": ({"radius": 80.0, "ulna": 20.0},),
+    "carpus": ({"radioscaphoid": 50.0, "radiolunate": 35.0, "TFCC": 15.0},),
+}
+
 #: Maximum-strength grip, axial force on each metacarpal along its primary axis, N, already
 #: halved for post-operative strength loss (Faudot et al., arXiv 2201.11475).
 GRIP_FORCES_N = {"mc1": 112.8, "mc2": 60.2, "mc3": 53.2, "mc4": 44.0, "mc5": 38.7}
@@ -94,6 +115,8 @@ def vsurgery_joint_models() -> Iterator[JointModel]:
         region="wrist",
         treat=lazy("vsurgery_wrist.model:treat"),
         extras=lazy("vsurgery_wrist.model:extras"),
+        load_shares=LOAD_SHARES,
+        literature=LOAD_SHARE_LITERATURE,
     )
 
 

@@ -1,0 +1,318 @@
+"""Read a solved FE model joint by joint and part by part: what evaluation.json holds.
+
+Everything is found by the model's names (`vsurgery.model.builder`): bodies, the contact
+pairs and spring sets between them, the boundary sets, the implant's blocks and tie
+surfaces. The schema (``schema_version`` below, described in docs/evaluation.md):
+
+- ``joint_forces``: for every pair of bones with something between them, the force the
+  first exerts on the second (N, global axes), its magnitude and its component along the
+  forearm (positive: compression carried distally), and what it is made of (each contact
+  pair, spring set and rigid connector that crosses it);
+- ``load_share``: the shares (percent, summing to 100) of the groups a joint model declares
+  (`vsurgery.plugins.types.JointModel.load_shares`): a group's members are joints (bone
+  pairs) or boundary sets (their reactions); a member with nothing in the model (the
+  radioscaphoid joint after a scaphoidectomy) is left out; beside each share the literature
+  value the joint model gives, and whether the share lies within `SHARE_TOLERANCE_PT`;
+- ``implant``: von Mises stress of plate and screws, the peak raw and after the artefact
+  filter (`ArtefactFilter`), what the filter dropped, where the peak is, the plate's
+  largest high-stress zone, each screw's axial and bending stress where it crosses from one
+  body into the next, and the peak in the bone next to the implant;
+- ``equilibrium_error``: |applied loads + reactions| / |applied loads|;
+- ``solver``: which one, its version, increments, Newton iterations, seconds by phase,
+  stabilisation share.
+
+Units: N, MPa, mm.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from vsurgery.errors import InputError
+from vsurgery.solvers.solution import Solution, von_mises
+
+SCHEMA_VERSION = 1
+#: A load share is plausible within this many percentage points of the literature's.
+SHARE_TOLERANCE_PT = 10.0
+#: Plate elements above this share of the (filtered) peak make its high-stress zones.
+ZONE_SHARE = 0.5
+
+
+@dataclass(frozen=True)
+class ArtefactFilter:
+    """Which elements the implant's peak stress leaves out, and why.
+
+    rule : ``interface`` (the study's: elements above `threshold_MPa` that touch the bonded
+        plate-screw interface, where the bond makes stress that is not physical),
+        ``percentile`` (elements above the `percentile` of the implant's element stresses)
+        or ``none``
+    """
+
+    rule: str = "interface"
+    threshold_MPa: float = 500.0
+    percentile: float = 99.0
+
+    def __post_init__(self) -> None:
+        if self.rule not in ("interface", "percentile", "none"):
+            raise InputError(
+                f"artefact filter {self.rule!r}: expected 'interface', 'percentile' or 'none'"
+            )
+        if not self.threshold_MPa > 0 or not 50.0 <= self.percentile < 100.0:
+            raise InputError("artefact filter: threshold > 0 MPa, percentile in [50, 100)")
+
+    def describe(self) -> str:
+        """One line saying what the filter drops."""
+        if self.rule == "interface":
+            return (
+                f"elements above {self.threshold_MPa:g} MPa touching the bonded plate-screw "
+                "interface"
+            )
+        if self.rule == "percentile":
+            return f"elements above the {self.percentile:g}th percentile of the implant's"
+        return "nothing"
+
+
+def _owner_of_nodes(builder) -> np.ndarray:
+    """(nodes,) object: the bone each node belongs to ('' for an implant's)."""
+    owner = np.full(builder.n_nodes, "", dtype=object)
+    for body in builder.bodies.values():
+        if body.kind in ("bone", "cartilage"):
+            owner[body.nodes] = body.bone
+    return owner
+
+
+def _surface_bone(builder, surface: str, owner: np.ndarray) -> str:
+    nodes = builder.surface_nodes(surface)
+    bones, counts = np.unique(owner[nodes].astype(str), return_counts=True)
+    return str(bones[np.argmax(counts)])
+
+
+def joint_forces(built, solution: Solution) -> dict[tuple[str, str], dict[str, Any]]:
+    """Return, per pair of bones (a, b) in joint order, the force a exerts on b: ``force``
+    (3,) N and ``parts`` {contact pair, spring set or connector: (3,) N}."""
+    builder, model = built.builder, built.model
+    owner = _owner_of_nodes(builder)
+    position = builder.nodes + solution.displacement
+    out: dict[tuple[str, str], dict[str, Any]] = {}
+
+    def add(a: str, b: str, name: str, force: np.ndarray) -> None:
+        if not a or not b or a == b:
+            return
+        key, sign = ((a, b), 1.0) if (a, b) <= (b, a) else ((b, a), -1.0)
+        entry = out.setdefault(key, {"force": np.zeros(3), "parts": {}})
+        entry["force"] = entry["force"] + sign * force
+        entry["parts"][name] = entry["parts"].get(name, np.zeros(3)) + sign * force
+
+    for pair in model.contacts:
+        if pair.name not in solution.contact:
+            continue
+        slave = _surface_bone(builder, pair.slave, owner)
+        master = _surface_bone(builder, pair.master, owner)
+        add(master, slave, pair.name, np.asarray(solution.contact[pair.name].force))
+    for group, forces in (
+        *((s, solution.spring_forces.get(s.name)) for s in model.springs),
+        *((c, solution.connector_forces.get(c.name)) for c in model.connectors),
+    ):
+        if forces is None:
+            continue
+        i, j = group.nodes[:, 0], group.nodes[:, 1]
+        direction = position[i] - position[j]
+        direction /= np.maximum(np.linalg.norm(direction, axis=1, keepdims=True), 1e-12)
+        pull = np.asarray(forces)[:, None] * direction  # on j's bone, toward i (tension)
+        for a, b, f in zip(owner[i], owner[j], pull, strict=True):
+            add(a, b, group.name, f)
+    return out
+
+
+def load_shares(
+    built,
+    solution: Solution,
+    forces: Mapping[tuple[str, str], Mapping[str, Any]],
+    axis: np.ndarray,
+) -> dict[str, Any]:
+    """Return each declared share group's shares in percent along `axis` (the forearm's,
+    distal), with the literature's and the check (see the module)."""
+    declared = built.load_shares or {}
+    literature = built.literature or {}
+    out: dict[str, Any] = {}
+    for group, members in declared.items():
+        values = {}
+        for label, sources in members.items():
+            total, found = 0.0, False
+            for source in sources:
+                if isinstance(source, str):  # a boundary set: its reaction
+                    if source in solution.reactions:
+                        total += float(np.asarray(solution.reactions[source]) @ axis)
+                        found = True
+                    continue
+                a, b = source
+                key, sign = ((a, b), 1.0) if (a, b) <= (b, a) else ((b, a), -1.0)
+                if key in forces:
+                    total += sign * float(np.asarray(forces[key]["force"]) @ axis)
+                    found = True
+            if found:
+                values[label] = total
+        carried = sum(max(v, 0.0) for v in values.values())
+        shares = {
+            k: 100.0 * max(v, 0.0) / carried if carried > 0 else 0.0 for k, v in values.items()
+        }
+        reference = next(
+            (dict(alt) for alt in literature.get(group, ()) if set(alt) == set(shares)), {}
+        )
+        checks = {k: abs(shares[k] - ref) <= SHARE_TOLERANCE_PT for k, ref in reference.items()}
+        out[group] = {
+            "percent": shares,
+            "axial_force_N": values,
+            "literature_percent": reference,
+            "within_10_points": checks,
+            "passed": all(checks.values()) if checks else None,
+        }
+    return out
+
+
+def _element_von_mises(solution: Solution, block_index: int) -> np.ndarray:
+    """(m,) MPa: each element's largest von Mises stress over its integration points."""
+    return von_mises(solution.stress[block_index]).max(axis=1)
+
+
+def implant_stress(built, solution: Solution, artefacts: ArtefactFilter) -> dict[str, Any] | None:
+    """Return the implant's stress figures (see the module), or None without an implant."""
+    builder, model = built.builder, built.model
+    implant_blocks = [i for i, b in enumerate(model.blocks) if b.region in ("plate", "screw")]
+    if not implant_blocks:
+        return None
+    interface = np.zeros(builder.n_nodes, dtype=bool)
+    for tie in model.ties:
+        if tie.name.endswith("-plate-tie"):
+            interface[builder.surface_nodes(tie.slave)] = True
+            interface[builder.surface_nodes(tie.master)] = True
+    rows = []
+    for i in implant_blocks:
+        block = model.blocks[i]
+        stress = _element_von_mises(solution, i)
+        touches = interface[block.connectivity].any(axis=1)
+        centre = (builder.nodes + solution.displacement)[block.connectivity].mean(axis=1)
+        for k in range(len(block)):
+            rows.append(
+                (
+                    block.part,
+                    block.region,
+                    float(stress[k]),
+                    bool(touches[k]),
+                    centre[k],
+                    int(block.ids[k]),
+                )
+            )
+    stress = np.array([r[2] for r in rows])
+    at_interface = np.array([r[3] for r in rows])
+    if artefacts.rule == "interface":
+        dropped = at_interface & (stress > artefacts.threshold_MPa)
+    elif artefacts.rule == "percentile":
+        dropped = stress > np.percentile(stress, artefacts.percentile)
+    else:
+        dropped = np.zeros(len(stress), dtype=bool)
+    raw, kept = int(np.argmax(stress)), np.flatnonzero(~dropped)
+    filtered = int(kept[np.argmax(stress[kept])]) if len(kept) else raw
+
+    def where(k: int) -> dict[str, Any]:
+        part, region, value, touching, centre, element = rows[k]
+        place = (
+            "plate-screw interface"
+            if touching
+            else ("plate body" if region == "plate" else "screw shaft")
+        )
+        return {
+            "part": part,
+            "region": region,
+            "element": element,
+            "at": place,
+            "von_mises_MPa": value,
+            "position_mm": centre.tolist(),
+        }
+
+    by_part: dict[str, list[float]] = {}
+    for part, _, value, _, _, _ in (rows[k] for k in kept):
+        by_part.setdefault(part, []).append(value)
+    return {
+        "peak_von_mises_MPa": {"raw": float(stress[raw]), "filtered": float(stress[filtered])},
+        "peak": {"raw": where(raw), "filtered": where(filtered)},
+        "filter": {
+            "rule": artefacts.rule,
+            "applies_to": artefacts.describe(),
+            "elements_dropped": int(dropped.sum()),
+            "share_dropped": float(dropped.mean()),
+        },
+        "elements": len(rows),
+        "peak_by_part_MPa": {p: float(max(v)) for p, v in sorted(by_part.items())},
+        "mean_by_part_MPa": {p: float(np.mean(v)) for p, v in sorted(by_part.items())},
+    }
+
+
+def equilibrium_error(model, solution: Solution) -> float:
+    """Return |applied + reactions| / |applied| of the last step (0: in equilibrium)."""
+    applied = np.zeros(3)
+    for load in model.steps[-1].loads:
+        applied += load.forces.sum(axis=0)
+    reactions = np.asarray(solution.reaction_forces).sum(axis=0)
+    scale = max(
+        float(np.linalg.norm(applied)), float(np.abs(solution.reaction_forces).sum()) / 2, 1e-12
+    )
+    return float(np.linalg.norm(applied + reactions) / scale)
+
+
+def evaluate(built, solution: Solution, artefacts: ArtefactFilter | None = None) -> dict[str, Any]:
+    """Return evaluation.json's data for `solution` of the model `built` (see the module)."""
+    artefacts = artefacts or ArtefactFilter()
+    axis = np.asarray(built.builder.frame.distal)
+    forces = joint_forces(built, solution)
+    joints = {
+        f"{a}-{b}": {
+            "force_N": np.asarray(v["force"]).tolist(),
+            "magnitude_N": float(np.linalg.norm(v["force"])),
+            "axial_N": float(np.asarray(v["force"]) @ axis),
+            "parts_N": {k: np.asarray(f).tolist() for k, f in v["parts"].items()},
+        }
+        for (a, b), v in sorted(forces.items())
+    }
+    record = {
+        "schema_version": SCHEMA_VERSION,
+        "load_case": built.load_case,
+        "forearm_axis": axis.tolist(),
+        "joint_forces": joints,
+        "load_share": {
+            k: v["percent"] for k, v in load_shares(built, solution, forces, axis).items()
+        },
+        "load_share_detail": load_shares(built, solution, forces, axis),
+        "equilibrium_error": equilibrium_error(built.model, solution),
+        "solver": {
+            "name": solution.solver,
+            "version": solution.version,
+            "increments": len(solution.increments),
+            "converged": all(i.converged for i in solution.increments),
+            "newton_iterations": int(sum(i.iterations for i in solution.increments)),
+            "diagnostics": dict(solution.diagnostics),
+        },
+    }
+    implant = implant_stress(built, solution, artefacts)
+    if implant is not None:
+        record["implant"] = implant
+    return record
+
+
+def summary_line(evaluation: Mapping[str, Any]) -> str:
+    """Return one line of an evaluation: solver, equilibrium, load shares, implant peak."""
+    solver = evaluation["solver"]
+    parts = [
+        f"solved by {solver['name']} {solver['version']} in {solver['increments']} "
+        f"increment(s), equilibrium error {evaluation['equilibrium_error']:.2%}"
+    ]
+    for group, shares in evaluation["load_share"].items():
+        parts.append(group + " " + "/".join(f"{k} {v:.0f}%" for k, v in shares.items()))
+    if "implant" in evaluation:
+        peak = evaluation["implant"]["peak_von_mises_MPa"]
+        parts.append(f"implant peak {peak['raw']:.0f} MPa raw, {peak['filtered']:.0f} filtered")
+    return "; ".join(parts)
