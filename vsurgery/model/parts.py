@@ -216,7 +216,7 @@ def _mesh_in_workers(jobs: list[MeshJob], workers: int) -> None:
             while waiting and len(running) < workers:
                 job = waiting.pop(0)
                 # What the child says goes to a file: a full pipe would stall it.
-                log = tempfile.TemporaryFile()
+                log = tempfile.TemporaryFile()  # noqa: SIM115 (closed when the child ends)
                 child = subprocess.Popen(
                     [sys.executable, "-m", "vsurgery.model.parts"],
                     stdin=subprocess.PIPE,

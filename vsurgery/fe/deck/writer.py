@@ -125,9 +125,7 @@ def write_deck(model: FEModel, materials: Mapping[str, MaterialModel] | None = N
         # ccx moves tied slave nodes onto the master unless told not to (ADJUST=YES is
         # its default): a tie across a gap would crush what lies under the slave surface.
         # The model's tie bonds the nodes where they are, as the embedded solver does.
-        out(
-            f"*TIE, NAME={tie.name}, POSITION TOLERANCE={number(tie.tolerance)}, ADJUST=NO"
-        )
+        out(f"*TIE, NAME={tie.name}, POSITION TOLERANCE={number(tie.tolerance)}, ADJUST=NO")
         out(f"{tie.slave}, {tie.master}")
     for interaction in model.interactions:
         out(f"*SURFACE INTERACTION, NAME={interaction.name}")
