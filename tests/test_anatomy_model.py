@@ -150,3 +150,28 @@ def test_a_bone_given_twice_or_unknown_is_refused(spheres):
             faces=lunate.faces,
             landmarks=lunate.landmarks,
         )
+
+
+def test_a_scaled_anatomy_is_a_smaller_or_larger_patient(spheres):
+    small = spheres.scaled(0.9)
+    # Every length about the frame's origin scales: volumes by 0.9^3, the joint's gaps and
+    # the landmarks with it; axes keep their directions, moments of inertia go as 0.9^5.
+    for bone in small:
+        original = spheres.bone(bone.name)
+        assert bone.volume == pytest.approx(0.729 * original.volume, rel=1e-9)
+        np.testing.assert_allclose(bone.landmarks.centroid, 0.9 * original.landmarks.centroid)
+        np.testing.assert_allclose(bone.landmarks.inertia_axes, original.landmarks.inertia_axes)
+        np.testing.assert_allclose(
+            bone.landmarks.inertia_moments, 0.9**5 * original.landmarks.inertia_moments
+        )
+    joint, before = small.joint("lunate", "capitate"), spheres.joint("lunate", "capitate")
+    assert joint.min_gap == pytest.approx(0.9 * before.min_gap, rel=1e-9)  # 0.9 mm
+    # The patches stay the same faces; found anew on the scaled bones they would be too.
+    found = small.with_joints_recomputed().joint("lunate", "capitate")
+    for surface in joint.surfaces:
+        np.testing.assert_array_equal(surface.faces, found.surface(surface.bone).faces)
+        np.testing.assert_allclose(surface.gap, found.surface(surface.bone).gap, atol=1e-9)
+        assert surface.area == pytest.approx(found.surface(surface.bone).area, rel=1e-9)
+    assert small.metadata["scale"] == 0.9 and "scaled by 0.9" in str(small.log[-1])
+    with pytest.raises(AnatomyError, match="scale factor must be positive"):
+        spheres.scaled(0.0)

@@ -311,6 +311,47 @@ class Anatomy:
             log=(*self.log, Note("info", f"mirrored into a {frame.side} wrist")),
         )
 
+    def scaled(self, factor: float) -> Anatomy:
+        """Return this wrist made `factor` times larger about its frame's origin (0.9: a
+        smaller patient): every length scales, the joint gaps with it; directions,
+        landmark axes and the joints' patches are kept (a cohort study's size variant).
+        """
+        factor = float(factor)
+        if not (np.isfinite(factor) and factor > 0.0):
+            raise AnatomyError(f"anatomy: a scale factor must be positive, got {factor!r}")
+        origin = np.asarray(self.frame.origin)
+
+        def point(p: np.ndarray) -> np.ndarray:
+            return origin + factor * (np.asarray(p) - origin)
+
+        bones = []
+        for bone in self.bones:
+            marks = bone.landmarks
+            landmarks = Landmarks(
+                centroid=point(marks.centroid),
+                inertia_axes=marks.inertia_axes,
+                inertia_moments=marks.inertia_moments * factor**5,  # mm^5 of the solid
+                long_axis=marks.long_axis,
+                points={k: point(v) for k, v in marks.points.items()},
+            )
+            bones.append(replace(bone, vertices=point(bone.vertices), landmarks=landmarks))
+        joints = tuple(
+            replace(
+                joint,
+                surfaces=tuple(
+                    replace(s, gap=factor * s.gap, area=factor**2 * s.area) for s in joint.surfaces
+                ),
+            )
+            for joint in self.joints
+        )
+        return replace(
+            self,
+            bones=tuple(bones),
+            joints=joints,
+            metadata={**self.metadata, "scale": factor * self.metadata.get("scale", 1.0)},
+            log=(*self.log, Note("info", f"scaled by {factor:g} about the frame's origin")),
+        )
+
     def with_joints_recomputed(self, settings: JointSettings | None = None) -> Anatomy:
         """Return the anatomy with every joint found anew (with `settings` if given)."""
         settings = settings or self.joint_settings
