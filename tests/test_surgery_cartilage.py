@@ -1,5 +1,6 @@
-"""Cartilage layers: closed shells of the joint surfaces, of the study's thicknesses, with
-smooth edges, cut by reamers along their surface."""
+"""Cartilage layers: closed shells of the joint surfaces, of the study's thicknesses where the
+joint space holds them (fitted to it where it does not), with smooth edges, cut by reamers
+along their surface."""
 
 from __future__ import annotations
 
@@ -7,11 +8,20 @@ import numpy as np
 import pytest
 import trimesh
 
+from vsurgery.anatomy import AnatomicalFrame, Anatomy
 from vsurgery.errors import InputError
 from vsurgery.geometry.boolean import to_manifold
-from vsurgery.geometry.collision import closest_points
+from vsurgery.geometry.collision import Collider, closest_points, intersects
 from vsurgery.geometry.patches import SNAP, boundary_neighbours
-from vsurgery.surgery.cartilage import CartilageSpec, cartilage_layers, extrude_shell
+from vsurgery.surgery.cartilage import (
+    LAYER_CLEARANCE_MM,
+    CartilageSpec,
+    cartilage_layers,
+    extrude_shell,
+    overlap_fractions,
+)
+
+FIXED = CartilageSpec(mode="fixed")
 
 
 def test_a_flat_patch_extrudes_into_a_closed_slab_of_area_times_thickness():
@@ -27,7 +37,7 @@ def test_a_flat_patch_extrudes_into_a_closed_slab_of_area_times_thickness():
 
 
 def test_fixed_layers_of_the_shipped_wrist_are_closed_and_of_the_study_thickness(shipped_wrist):
-    layers = cartilage_layers(shipped_wrist, CartilageSpec())
+    layers = cartilage_layers(shipped_wrist, FIXED)
     # Two layers per joint of a kind that carries cartilage (intermetacarpal and
     # radioulnar contacts do not).
     joints = [j for j in shipped_wrist.joints if j.kind in CartilageSpec().kinds]
@@ -48,14 +58,88 @@ def test_gap_adaptive_layers_take_half_the_local_gap(shipped_wrist):
     layers = cartilage_layers(shipped_wrist, spec)
     joint = shipped_wrist.joint("radius", "lunate")
     [lunate] = [l for l in layers if l.joint == joint.name and l.bone == "lunate"]
-    # Half the radiolunate gap (about 1.6 mm): each side 0.8 mm, and the two meet.
+    # Half the radiolunate gap (about 1.75 mm): each side 0.88 mm, and the two meet.
     assert lunate.mean_thickness == pytest.approx(0.5 * joint.mean_gap, rel=0.1)
-    assert lunate.overlap_fraction < 0.05
-    fixed = [l for l in cartilage_layers(shipped_wrist, CartilageSpec()) if l.joint == joint.name]
-    assert max(l.overlap_fraction for l in fixed) > 0.5  # 2 x 0.8 mm fills the joint space
+    fixed = cartilage_layers(shipped_wrist, FIXED)
+    overlaps = overlap_fractions(fixed, shipped_wrist.meshes())
+    # 2 x 0.8 mm fills the synthesised radius's 1.6 mm joint space and more where it
+    # narrows: the lunate's layer reaches into the radius's over a third of its area.
+    [(overlap, _)] = [
+        (o, l)
+        for o, l in zip(overlaps, fixed, strict=True)
+        if l.joint == joint.name and l.bone == "lunate"
+    ]
+    assert overlap > 0.3
+
+
+def _two_spheres(distance: float) -> Anatomy:
+    """A 'lunate' and a 'capitate' of 5 mm radius, `distance` mm apart (centre to centre):
+    a midcarpal joint whose gap at angle theta from the axis is analytic."""
+    sphere = trimesh.creation.icosphere(subdivisions=5, radius=5.0)
+    frame = AnatomicalFrame(
+        origin=[0, 0, 0], distal=[1, 0, 0], radial=[0, 1, 0], dorsal=[0, 0, 1], side="right"
+    )
+    return Anatomy.from_surfaces(
+        {"lunate": sphere.copy(), "capitate": sphere.copy().apply_translation([distance, 0, 0])},
+        frame=frame,
+    )
+
+
+def test_gap_limited_layers_fit_two_spheres_analytically():
+    wrist = _two_spheres(10.3)  # 0.3 mm apart on the axis, widening away from it
+    layers = cartilage_layers(wrist, CartilageSpec(minimum=0.2))
+    lunate, capitate = sorted(layers, key=lambda l: l.bone != "lunate")
+    base = np.asarray(lunate.base.vertices)
+    # The gap from a point of the lunate's sphere to the capitate's: |p - (10.3, 0, 0)| - 5.
+    gap = np.linalg.norm(base - [10.3, 0.0, 0.0], axis=1) - 5.0
+    # The study's 0.7 mm where the joint space holds two layers, half of it (less the
+    # clearance) where it does not: exact at every vertex up to the sphere's facets.
+    expected = np.minimum(0.7, 0.5 * (gap - LAYER_CLEARANCE_MM))
+    np.testing.assert_allclose(lunate.thickness, expected, atol=0.01)
+    assert lunate.nominal == 0.7 and 0.3 < lunate.thinned_fraction < 1.0
+    # Where half the gap less the clearance is under the 0.2 mm minimum (gap < 0.45 mm)
+    # the bones all but touch: no cartilage there. That is a spherical cap of the lunate
+    # about the axis, where |p - c| < 5.45: cos(theta) > (25 + 106.09 - 29.7025) / 103,
+    # area 2 pi R^2 (1 - cos theta) = 2.46 mm^2.
+    cos_theta = (25.0 + 10.3**2 - 5.45**2) / (2 * 5.0 * 10.3)
+    assert lunate.trimmed_area == pytest.approx(2 * np.pi * 25.0 * (1.0 - cos_theta), rel=0.25)
+    assert lunate.thickness.min() == pytest.approx(0.2, abs=0.01)
+    # Neither reaches the other: no interpenetration for the FE model's contact pair.
+    assert not intersects(Collider(lunate.mesh), Collider(capitate.mesh))
+    assert overlap_fractions(layers, wrist.meshes()) == [0.0, 0.0]
+    # With the study's fixed 0.7 mm the two layers cross wherever the gap is under 1.4 mm.
+    fixed = cartilage_layers(wrist, FIXED)
+    assert intersects(Collider(fixed[0].mesh), Collider(fixed[1].mesh))
+    assert min(overlap_fractions(fixed, wrist.meshes())) > 0.2
+
+
+def test_gap_limited_layers_of_the_shipped_wrist_never_meet(shipped_wrist):
+    layers = cartilage_layers(shipped_wrist, CartilageSpec())
+    by_joint: dict[str, list] = {}
+    for layer in layers:
+        by_joint.setdefault(layer.joint, []).append(layer)
+        assert layer.mesh.is_watertight and layer.mesh.volume > 0
+        to_manifold(layer.mesh, layer.joint)
+        # Never thicker than the study's value; thinner only where the joint is narrow.
+        assert layer.thickness.max() <= layer.nominal + 1e-9
+    assert all(o == 0.0 for o in overlap_fractions(layers, shipped_wrist.meshes()))
+    for joint, pair in by_joint.items():
+        if len(pair) == 2:
+            assert not intersects(Collider(pair[0].mesh), Collider(pair[1].mesh)), joint
+    fitted = {l.joint for l in layers if l.thinned_fraction > 0.05}
+    # The carpal joint spaces of the model are 0.2 to 1.3 mm at their narrowest: most are
+    # thinned somewhere; the radiocarpal space (1.6 mm, the synthesised radius's) is not,
+    # but for the clearance.
+    assert {"lunate-capitate", "capitate-hamate", "capitate-mc3"} <= fitted
+    radiolunate = [l for l in layers if l.joint == "radius-lunate"]
+    assert all(l.mean_thickness > 0.75 for l in radiolunate)
+    # Where mc3 and the capitate overlap (0.41 mm, the model's), the joint is left bare.
+    [mc3] = [l for l in layers if l.joint == "capitate-mc3" and l.bone == "mc3"]
+    assert mc3.trimmed_area > 10.0
 
 
 def test_a_bad_cartilage_spec_is_refused():
+    assert CartilageSpec().mode == "gap-limited"  # what the plans and the FE model use
     with pytest.raises(InputError, match="mode 'thick'"):
         CartilageSpec(mode="thick")
     with pytest.raises(InputError, match=r"unknown key\(s\) \['thickness'\]"):

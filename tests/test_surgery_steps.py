@@ -8,7 +8,9 @@ import pytest
 import trimesh
 
 from vsurgery.errors import InputError, SurgeryError
+from vsurgery.geometry.collision import Collider, intersects
 from vsurgery.surgery.alignment import plane_angle, realign
+from vsurgery.surgery.cartilage import overlap_fractions
 from vsurgery.surgery.construct import Construct
 from vsurgery.surgery.excision import excise
 from vsurgery.surgery.fusion import fuse, remove_cartilage
@@ -90,15 +92,32 @@ def test_realignment_turns_the_lunate_to_the_asked_angle(wrist_construct):
     rotation = after.poses["lunate"][:3, :3]
     turned = np.degrees(np.arccos((np.trace(rotation) - 1.0) / 2.0))
     assert turned == pytest.approx(abs(before), abs=1e-6)
-    # The lunate's cartilage and ligament insertions moved with it.
+    # The lunate's cartilage moved with it: each layer's bonded base exactly.
     moved = after.poses["lunate"]
-    layer = next(l for l in after.cartilage if l.bone == "lunate")
+    layer = next(l for l in after.cartilage if l.joint == "radius-lunate" and l.bone == "lunate")
     original = next(
         l for l in wrist_construct.cartilage if l.joint == layer.joint and l.bone == "lunate"
     )
     np.testing.assert_allclose(
-        layer.mesh.vertices, trimesh.transform_points(original.mesh.vertices, moved), atol=1e-9
+        layer.base.vertices, trimesh.transform_points(original.base.vertices, moved), atol=1e-9
     )
+    # The 12 deg turn narrows the radiolunate space dorsally: turned as they were, the two
+    # layers would cross over a tenth of the lunate's; fitted again to the space as it now
+    # is, they keep apart (thinner where it narrowed) and no thicker than the study's.
+    assert after.history[-1].details["cartilage_refitted"] == [
+        "lunate-capitate",
+        "lunate-triquetrum",
+        "radius-lunate",
+        "scaphoid-lunate",
+        "ulna-lunate",
+    ]
+    radius = next(l for l in after.cartilage if l.joint == "radius-lunate" and l.bone == "radius")
+    turned = original.moved(moved)
+    assert intersects(Collider(turned.mesh), Collider(radius.mesh))
+    assert overlap_fractions([turned, radius], after.bones)[0] > 0.1  # 0.12
+    assert not intersects(Collider(layer.mesh), Collider(radius.mesh))
+    assert overlap_fractions([layer, radius], after.bones) == [0.0, 0.0]
+    assert layer.thickness.max() <= 0.8 + 1e-9 and layer.mean_thickness < original.mean_thickness
 
 
 def test_a_realignment_that_drives_bones_together_is_refused(wrist_construct):

@@ -227,16 +227,25 @@ def closest_points(
     return ClosestPoints(nearest, distance, triangle)
 
 
-def signed_distance(surface: trimesh.Trimesh, points: np.ndarray) -> np.ndarray:
+def signed_distance(
+    surface: trimesh.Trimesh, points: np.ndarray, max_distance: float = np.inf
+) -> np.ndarray:
     """Return the signed distance of `points` (n, 3) mm to a closed surface, (n,) mm:
-    positive inside, negative outside.
+    positive inside, negative outside; NaN for points farther than `max_distance` mm from
+    it (inside or out: they are not measured, which is what makes a limit cheaper).
 
     The nearest point comes from `closest_points`, its sign from the angle-weighted pseudo-
     normal of the face, edge or vertex it lies on, which is exact for a closed manifold
     (Baerentzen and Aanaes, IEEE TVCG 11, 2005).
     """
     points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-    near = closest_points(surface, points)
+    near = closest_points(surface, points, max_distance)
+    found = near.triangle >= 0
+    if not found.all():
+        out = np.full(len(points), np.nan)
+        if found.any():
+            out[found] = signed_distance(surface, points[found])
+        return out
     faces = near.triangle
     with np.errstate(divide="ignore", invalid="ignore"):  # a sliver face has no weights
         weights = trimesh.triangles.points_to_barycentric(

@@ -19,6 +19,7 @@ import numpy as np
 from vsurgery.errors import InputError, SurgeryError
 from vsurgery.geometry.collision import Collider, penetration_depth
 from vsurgery.geometry.transforms import apply, rotation_about, unit
+from vsurgery.surgery.cartilage import refitted
 from vsurgery.surgery.construct import Construct
 
 #: Each plane by (the direction its angle is measured from, the direction it grows toward).
@@ -110,7 +111,9 @@ def realign(
 ) -> Construct:
     """Return the construct with `bone` rotated about `pivot` (default `default_pivot`: the
     centre of their joint's curvature) so that its angle to `relative_to` in `plane` is
-    `angle` degrees; its cartilage and ligament insertions move with it. The record gives
+    `angle` degrees; its cartilage and ligament insertions move with it, and the cartilage
+    of its joints is fitted again to the joint spaces as they now are (unless the study's
+    fixed thickness was asked for: `vsurgery.surgery.cartilage.refitted`). The record gives
     each of its ligaments' strain against its slack length afterwards (``ligament_strain``,
     a fraction: the pre-strain the FE model starts from).
 
@@ -139,19 +142,26 @@ def realign(
         for lig, moved_lig in zip(construct.ligaments, ligaments, strict=True)
         if lig.attaches_to(bone) and abs(moved_lig.length() - lig.length()) > 1e-6
     }
+    bones = construct.with_bones({bone: moved})
+    cartilage = tuple(
+        layer.moved(transform) if layer.bone == bone else layer for layer in construct.cartilage
+    )
+    refit: list[str] = []
+    if construct.cartilage_spec is not None:
+        # The turn narrows the bone's joint spaces on one side: its layers and those facing
+        # them are fitted to the spaces as they now are (no two layers may meet).
+        cartilage, refit = refitted(cartilage, bones, construct.cartilage_spec, bone)
     after = construct.after(
         "realign",
         parameters,
         f"rotated the {bone} by {turn:+.1f} deg in the {plane} plane: {before:+.1f} -> "
         f"{angle:+.1f} deg relative to the {relative_to}",
         {"angle_before_deg": round(before, 3), "rotation_deg": round(turn, 3)}
-        | {"pivot_mm": centre.round(3).tolist(), "ligament_strain": stretched},
-        bones=construct.with_bones({bone: moved}),
+        | {"pivot_mm": centre.round(3).tolist(), "ligament_strain": stretched}
+        | {"cartilage_refitted": refit},
+        bones=bones,
         poses={**construct.poses, bone: transform @ construct.poses[bone]},
-        cartilage=tuple(
-            layer.moved(transform) if layer.bone == bone else layer
-            for layer in construct.cartilage
-        ),
+        cartilage=cartilage,
         ligaments=ligaments,
     )
     return after

@@ -15,18 +15,27 @@ its vertices on the bone's edges, so the base still lies on the bone. A reamer o
 plane cuts a layer the same way, along the line where the tool meets it.
 
 Thickness (`CartilageSpec`):
-- ``fixed``: the reference study's mean values, 0.8 mm at the radiocarpal (and ulnocarpal)
-  joints and 0.7 mm elsewhere (Faudot et al.);
+- ``gap-limited`` (the default, what modellers do): the reference study's mean values
+  (below) where the joint space allows two layers of them, otherwise half the local space
+  less `LAYER_CLEARANCE_MM`, so that the two layers across a joint never meet; where even
+  `minimum` does not fit (the bones all but touch), the layer is cut away along a smooth
+  line, as the reamers cut it. Each layer records where it was thinned and what was cut
+  (`CartilageLayer.thinned_fraction`, `trimmed_area`);
+- ``fixed``: the study's mean values everywhere, 0.8 mm at the radiocarpal (and
+  ulnocarpal) joints and 0.7 mm elsewhere (Faudot et al.);
 - ``gap-adaptive``: each side takes half the local gap (the joint space is shared between
   the two layers, which then meet), within [minimum, maximum].
 
-A fixed layer thicker than half the local gap overlaps the other side's layer; the overlap
-is reported (`CartilageLayer.overlap_fraction`), not hidden.
+The local gap at a base vertex is its distance to the facing bone (the joint's own gap map,
+or measured anew where a bone has moved). A layer thicker than
+half the local gap can reach into the facing layer or bone: `overlap_fractions` measures
+that on the layers as they are (after a realignment has moved a bone, too), and the checks
+report it, not hide it.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -34,6 +43,7 @@ import trimesh
 from scipy.spatial import cKDTree
 
 from vsurgery.errors import InputError
+from vsurgery.geometry.collision import Collider, closest_points, intersects, signed_distance
 from vsurgery.geometry.patches import (
     Cut,
     cut_below,
@@ -42,8 +52,10 @@ from vsurgery.geometry.patches import (
     smoothed_indicator,
 )
 
+GAP_LIMITED = "gap-limited"
 FIXED = "fixed"
 GAP_ADAPTIVE = "gap-adaptive"
+MODES = (GAP_LIMITED, FIXED, GAP_ADAPTIVE)
 #: Joints whose cartilage the reference study makes 0.8 mm thick; the others get 0.7 mm.
 FOREARM_JOINTS = ("radiocarpal", "ulnocarpal")
 #: Joint kinds that carry articular cartilage (intermetacarpal contacts do not).
@@ -52,18 +64,33 @@ CARTILAGE_JOINTS = ("radiocarpal", "ulnocarpal", "midcarpal", "intercarpal", "ca
 #: surface, mm: about two of the shipped wrist's edge lengths (0.5 to 0.7 mm), enough to
 #: take out the triangles' teeth without changing the patch's shape.
 EDGE_SMOOTHING_MM = 1.0
+#: What two gap-limited layers leave between them across a joint, mm: they do not touch,
+#: so that a contact pair between them starts open, never overclosed.
+LAYER_CLEARANCE_MM = 0.05
+#: A layer thinner than the study's thickness by more than this is fitted to its joint
+#: space (by the clearance alone, where the space holds two layers just, it is not), mm.
+THINNED_MM = LAYER_CLEARANCE_MM
+#: Rounds of thinning that part two gap-limited layers where they still meet, and the
+#: points of each top face tested besides its corners (barycentric: the middle, the
+#: edges' middles).
+MAX_PARTING_ROUNDS = 4
+_FACE_SAMPLES = np.array(
+    [[1 / 3, 1 / 3, 1 / 3], [0.5, 0.5, 0.0], [0.0, 0.5, 0.5], [0.5, 0.0, 0.5]]
+)
 
 
 @dataclass(frozen=True)
 class CartilageSpec:
     """How thick the cartilage layers are (mm).
 
-    `mode` is ``fixed`` (`radiocarpal` mm at joints with the radius or ulna, `intercarpal`
-    mm elsewhere) or ``gap-adaptive`` (half the local gap, clipped to [`minimum`,
+    `mode` is ``gap-limited`` (the study's thickness, `radiocarpal` mm at joints with the
+    radius or ulna and `intercarpal` mm elsewhere, limited to half the local gap less
+    `LAYER_CLEARANCE_MM`; no layer thinner than `minimum`), ``fixed`` (the study's
+    thickness everywhere) or ``gap-adaptive`` (half the local gap, clipped to [`minimum`,
     `maximum`]). `kinds` lists the joint kinds that get cartilage.
     """
 
-    mode: str = FIXED
+    mode: str = GAP_LIMITED
     radiocarpal: float = 0.8
     intercarpal: float = 0.7
     minimum: float = 0.3
@@ -71,9 +98,9 @@ class CartilageSpec:
     kinds: tuple[str, ...] = CARTILAGE_JOINTS
 
     def __post_init__(self) -> None:
-        if self.mode not in (FIXED, GAP_ADAPTIVE):
+        if self.mode not in MODES:
             raise InputError(
-                f"cartilage: mode {self.mode!r}; expected {FIXED!r} or {GAP_ADAPTIVE!r}"
+                f"cartilage: mode {self.mode!r}; expected one of {', '.join(map(repr, MODES))}"
             )
         values = (self.radiocarpal, self.intercarpal, self.minimum, self.maximum)
         if not all(0.0 < v <= 5.0 for v in values) or self.minimum > self.maximum:
@@ -94,13 +121,20 @@ class CartilageSpec:
             table = {**table, "kinds": tuple(table["kinds"])}
         return cls(**table)
 
+    def nominal(self, kind: str) -> float:
+        """Return the study's thickness (mm) for a joint of `kind`."""
+        return self.radiocarpal if kind in FOREARM_JOINTS else self.intercarpal
+
     def thickness(self, kind: str, gap: np.ndarray) -> np.ndarray:
         """Return the layer thickness (mm) at points of a joint of `kind` with local `gap`
-        (mm) across the joint."""
+        (mm) across the joint (gap-limited: below `minimum` where the layer is to be cut
+        away)."""
+        gap = np.asarray(gap, dtype=np.float64)
         if self.mode == GAP_ADAPTIVE:
-            return np.clip(0.5 * np.asarray(gap), self.minimum, self.maximum)
-        value = self.radiocarpal if kind in FOREARM_JOINTS else self.intercarpal
-        return np.full(np.shape(gap), value)
+            return np.clip(0.5 * gap, self.minimum, self.maximum)
+        if self.mode == GAP_LIMITED:
+            return np.minimum(self.nominal(kind), 0.5 * (gap - LAYER_CLEARANCE_MM))
+        return np.full(np.shape(gap), self.nominal(kind))
 
 
 @dataclass(frozen=True)
@@ -110,12 +144,12 @@ class CartilageLayer:
     mesh : the closed solid (mm), bottom on the bone, top facing `facing`.
     base : the open patch of the bone's surface the layer is bonded to (mm).
     thickness : (n,) float, mm - the layer's thickness at each vertex of `base`.
-    overlap_fraction : the share of the base's area where this layer and the other side's
-        (at the thickness the spec gives it) together exceed the local gap: there the two
-        layers interpenetrate.
     normals : (n, 3) float - the unit directions `base` was extruded along (the bone's
         outward normals): the top is ``base.vertices + normals * thickness``. None for a
         layer built without them (`directions` then takes the base's own vertex normals).
+    nominal : mm - the study's thickness for its joint (`CartilageSpec.nominal`).
+    trimmed_area : mm^2 - the joint surface left bare because the joint space there is
+        narrower than two of the thinnest layers (gap-limited).
     """
 
     joint: str
@@ -125,8 +159,9 @@ class CartilageLayer:
     mesh: trimesh.Trimesh
     base: trimesh.Trimesh
     thickness: np.ndarray
-    overlap_fraction: float
     normals: np.ndarray | None = None
+    nominal: float | None = None
+    trimmed_area: float = 0.0
 
     @property
     def directions(self) -> np.ndarray:
@@ -156,6 +191,16 @@ class CartilageLayer:
         """The area-weighted mean of the thickness over the bonded surface, mm (the
         nominal thickness; the volume differs from area x thickness by the curvature)."""
         per_face = self.thickness[np.asarray(self.base.faces)].mean(axis=1)
+        return float(np.sum(per_face * self.base.area_faces) / self.area)
+
+    @property
+    def thinned_fraction(self) -> float:
+        """The share of the bonded area where the layer is thinner than its `nominal`
+        thickness by more than `THINNED_MM` (fitted to a narrow joint space), 0 to 1."""
+        if self.nominal is None:
+            return 0.0
+        thinned = self.thickness < self.nominal - THINNED_MM
+        per_face = thinned[np.asarray(self.base.faces)].mean(axis=1)
         return float(np.sum(per_face * self.base.area_faces) / self.area)
 
     def moved(self, transform: np.ndarray) -> CartilageLayer:
@@ -200,7 +245,8 @@ class CartilageLayer:
         return _extruded(self, cut, directions, thickness)
 
     def summary(self) -> dict:
-        """Return the layer's figures for reports: joint, bones, volume, area, thickness."""
+        """Return the layer's figures for reports: joint, bones, volume, area, thickness,
+        and where it was fitted to the joint space."""
         return {
             "joint": self.joint,
             "kind": self.kind,
@@ -209,7 +255,10 @@ class CartilageLayer:
             "volume_mm3": round(self.volume, 2),
             "area_mm2": round(self.area, 2),
             "mean_thickness_mm": round(self.mean_thickness, 3),
-            "overlap_fraction": round(self.overlap_fraction, 3),
+            "least_thickness_mm": round(float(self.thickness.min()), 3),
+            "nominal_thickness_mm": self.nominal,
+            "thinned_fraction": round(self.thinned_fraction, 3),
+            "trimmed_area_mm2": round(self.trimmed_area, 2),
         }
 
 
@@ -221,6 +270,7 @@ def cartilage_layers(anatomy, spec: CartilageSpec) -> tuple[CartilageLayer, ...]
     for joint in anatomy.joints:
         if joint.kind not in spec.kinds:
             continue
+        pair: list[CartilageLayer] = []
         for surface in joint.surfaces:
             mesh = anatomy.bone(surface.bone).mesh
             if surface.bone not in normals:
@@ -230,16 +280,55 @@ def cartilage_layers(anatomy, spec: CartilageSpec) -> tuple[CartilageLayer, ...]
                 normals[surface.bone] = diffused(
                     mesh, np.asarray(mesh.vertex_normals), EDGE_SMOOTHING_MM
                 )
-            other = joint.other(surface.bone)
-            layer = _layer(mesh, normals[surface.bone], surface, joint, other, spec)
+            layer = _layer(mesh, normals[surface.bone], surface, joint, spec)
             if layer is not None:
-                layers.append(layer)
+                pair.append(layer)
+        if spec.mode == GAP_LIMITED and len(pair) == 2:
+            pair = _kept_apart(*pair)
+        layers.extend(pair)
     return tuple(layers)
 
 
-def _layer(
-    bone_mesh, bone_normals, surface, joint, other: str, spec: CartilageSpec
-) -> CartilageLayer | None:
+def _kept_apart(a: CartilageLayer, b: CartilageLayer) -> list[CartilageLayer]:
+    """Return the two layers of a joint thinned where either's top comes within half of
+    `LAYER_CLEARANCE_MM` of the other: half the gap on each side keeps them apart where
+    the two surfaces are parallel, but not everywhere the joint space narrows obliquely
+    (each side measures its gap to the other bone, not to the other layer)."""
+    for _ in range(MAX_PARTING_ROUNDS):
+        if not intersects(Collider(a.mesh), Collider(b.mesh)):
+            break
+        a, b = _thinned_off(a, b), _thinned_off(b, a)
+    return [a, b]
+
+
+def _thinned_off(layer: CartilageLayer, other: CartilageLayer) -> CartilageLayer:
+    """Return `layer` thinner where its top comes within half of `LAYER_CLEARANCE_MM` of
+    `other`: at its vertices and at points inside its top's faces (`_FACE_SAMPLES`: a
+    flat triangle between vertices clear of a curved surface can still cut it), by the
+    shortfall, no thinner than a micron."""
+    faces = np.asarray(layer.base.faces)
+    top = layer.top
+    depth = signed_distance(other.mesh, top)
+    shortfall = np.maximum(0.5 * LAYER_CLEARANCE_MM + depth, 0.0)
+    # Only faces with a corner near the other layer can have a point inside it: a face
+    # sags from its corners by a few microns, its neighbour's by as much.
+    near = faces[(depth[faces] > -(0.5 * LAYER_CLEARANCE_MM + 0.1)).any(axis=1)]
+    inner = np.einsum("sk,mkj->smj", _FACE_SAMPLES, top[near]).reshape(-1, 3)
+    short = np.maximum(0.5 * LAYER_CLEARANCE_MM + signed_distance(other.mesh, inner), 0.0)
+    per_face = short.reshape(len(_FACE_SAMPLES), len(near)).max(axis=0, initial=0.0)
+    np.maximum.at(shortfall, near.ravel(), np.repeat(per_face, 3))
+    if not shortfall.any():
+        return layer
+    thickness = np.maximum(layer.thickness - shortfall, 1e-3)
+    base = np.asarray(layer.base.vertices)
+    return replace(
+        layer,
+        mesh=extrude_shell(base, faces, layer.directions, thickness),
+        thickness=thickness,
+    )
+
+
+def _layer(bone_mesh, bone_normals, surface, joint, spec: CartilageSpec) -> CartilageLayer | None:
     faces = np.asarray(surface.faces)
     indicator = smoothed_indicator(bone_mesh, faces, EDGE_SMOOTHING_MM)
     # Only the faces near the patch can hold its smoothed outline.
@@ -251,24 +340,146 @@ def _layer(
     near = trimesh.Trimesh(bone_mesh.vertices[used], local.reshape(-1, 3), process=False)
     cut = replace(cut, vertices=relaxed_boundary(cut.vertices, cut.faces, near))
     normals = cut.carry(bone_normals)
-    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    # The joint's gaps at its faces, carried to the cut's vertices: the distance to the
+    # other bone, measured once with the joint (curvature changes it by microns).
     gap = cut.carry(_vertex_gap(bone_mesh, faces, np.asarray(surface.gap), cut.parents))
-    thickness = spec.thickness(joint.kind, gap)
-    # The other side's layer, at the thickness the spec gives it, shares the same gap.
-    overlap = (thickness + spec.thickness(joint.kind, gap)) > gap
-    base = trimesh.Trimesh(vertices=cut.vertices, faces=cut.faces, process=False)
-    face_overlap = overlap[cut.faces].mean(axis=1)
+    fitted = _fitted(cut.vertices, cut.faces, normals, gap, near, joint.kind, spec)
+    if fitted is None:
+        return None
+    vertices, patch, normals, thickness, trimmed = fitted
     return CartilageLayer(
         joint=joint.name,
         kind=joint.kind,
         bone=surface.bone,
-        facing=other,
-        mesh=extrude_shell(cut.vertices, cut.faces, normals, thickness),
-        base=base,
+        facing=joint.other(surface.bone),
+        mesh=extrude_shell(vertices, patch, normals, thickness),
+        base=trimesh.Trimesh(vertices=vertices, faces=patch, process=False),
         thickness=thickness,
-        overlap_fraction=float(np.sum(face_overlap * base.area_faces) / base.area),
         normals=normals,
+        nominal=spec.nominal(joint.kind),
+        trimmed_area=trimmed,
     )
+
+
+def _fitted(vertices, patch, normals, gap, surface, kind: str, spec: CartilageSpec):
+    """Return (vertices, faces, unit normals, thickness, trimmed area mm^2) of a layer on
+    the base patch (`vertices` (n, 3) mm on the bone `surface`, `patch` (m, 3), extrusion
+    `normals` (n, 3)) of a joint of `kind`, its thickness from the local `gap` (n,) mm
+    to the facing bone as `spec` says; None if nothing is left."""
+    thickness = spec.thickness(kind, gap)
+    trimmed = 0.0
+    if spec.mode == GAP_LIMITED and thickness.min() < spec.minimum:
+        # The bones all but touch there: no layer of `minimum` fits on both sides. Cut it
+        # away along the line where it would be that thin (a smooth line through the
+        # triangles, as the outline is), the rest keeping its fitted thickness.
+        whole = trimesh.Trimesh(vertices, patch, process=False).area
+        narrow = _cleaned(cut_below(vertices, patch, spec.minimum - thickness))
+        if narrow is None:
+            return None
+        # The new line's points lie on the chords of the base's triangles: put them back
+        # on the bone, where the base is bonded.
+        vertices, patch = closest_points(surface, narrow.vertices).points, narrow.faces
+        normals, thickness = narrow.carry(normals), narrow.carry(thickness)
+        trimmed = whole - trimesh.Trimesh(vertices, patch, process=False).area
+    normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
+    return vertices, patch, normals, thickness, float(trimmed)
+
+
+def refitted(
+    layers: Sequence[CartilageLayer],
+    bones: Mapping[str, trimesh.Trimesh],
+    spec: CartilageSpec,
+    moved: str,
+) -> tuple[tuple[CartilageLayer, ...], list[str]]:
+    """Return `layers` with those of the joints of the bone `moved` (a realignment turned
+    it) fitted again to their joint spaces as they now are (`bones`: the current
+    surfaces), as `spec` says, and the joints fitted; fixed layers, and the other joints,
+    as they were. A layer keeps its base (what it trimmed stays bare) and takes the
+    thickness of its new gap."""
+    if spec.mode == FIXED:
+        return tuple(layers), []
+    out: list[CartilageLayer | None] = []
+    for layer in layers:
+        if moved not in (layer.bone, layer.facing) or layer.facing not in bones:
+            out.append(layer)
+            continue
+        vertices = np.asarray(layer.base.vertices)
+        # Where the gap is wider than two layers of the most any mode gives, it limits none.
+        widest = 2.0 * max(spec.nominal(layer.kind), spec.maximum) + LAYER_CLEARANCE_MM
+        gap = np.nan_to_num(-signed_distance(bones[layer.facing], vertices, widest), nan=widest)
+        fitted = _fitted(
+            vertices,
+            np.asarray(layer.base.faces),
+            layer.directions,
+            gap,
+            bones[layer.bone],
+            layer.kind,
+            spec,
+        )
+        if fitted is None:
+            out.append(None)
+            continue
+        vertices, patch, normals, thickness, trimmed = fitted
+        out.append(
+            replace(
+                layer,
+                mesh=extrude_shell(vertices, patch, normals, thickness),
+                base=trimesh.Trimesh(vertices=vertices, faces=patch, process=False),
+                thickness=thickness,
+                normals=normals,
+                trimmed_area=layer.trimmed_area + trimmed,
+            )
+        )
+    if spec.mode == GAP_LIMITED:
+        _part_joints(out, moved)
+    joints = sorted({layer.joint for layer in layers if moved in (layer.bone, layer.facing)})
+    return tuple(layer for layer in out if layer is not None), joints
+
+
+def _part_joints(layers: list[CartilageLayer | None], moved: str) -> None:
+    """Part, in place, the two layers of each joint of the bone `moved` (`_kept_apart`)."""
+    at = {
+        (layer.joint, layer.bone): i
+        for i, layer in enumerate(layers)
+        if layer is not None and moved in (layer.bone, layer.facing)
+    }
+    for (joint, bone), i in at.items():
+        j = at.get((joint, layers[i].facing))
+        if j is not None and bone == moved:
+            layers[i], layers[j] = _kept_apart(layers[i], layers[j])
+
+
+def overlap_fractions(
+    layers: Sequence[CartilageLayer], bones: Mapping[str, trimesh.Trimesh]
+) -> list[float]:
+    """Return, per layer of `layers`, the share of its bonded area whose top lies inside
+    what faces it: the facing layer across its joint (if still there) or the facing bone
+    (`bones`, the current surfaces, if still there). Measured on the layers as they are:
+    two layers that overlap interpenetrate."""
+    facing = {(layer.joint, layer.bone): layer for layer in layers}
+    out = []
+    for layer in layers:
+        top = layer.top
+        inside = np.zeros(len(top), dtype=bool)
+        across = facing.get((layer.joint, layer.facing))
+        for solid in (across.mesh if across else None, bones.get(layer.facing)):
+            if solid is not None:
+                inside |= _contains(solid, top)
+        per_face = inside[np.asarray(layer.base.faces)].mean(axis=1)
+        out.append(float(np.sum(per_face * layer.base.area_faces) / layer.area))
+    return out
+
+
+def _contains(solid: trimesh.Trimesh, points: np.ndarray) -> np.ndarray:
+    """Return which `points` (n, 3) mm lie inside the closed `solid` (ray parity; only the
+    points within its bounding box are cast)."""
+    inside = np.zeros(len(points), dtype=bool)
+    boxed = np.flatnonzero(
+        np.all((points >= solid.bounds[0]) & (points <= solid.bounds[1]), axis=1)
+    )
+    if len(boxed):
+        inside[boxed] = solid.contains(points[boxed])
+    return inside
 
 
 def _extruded(layer: CartilageLayer, cut: Cut, normals, thickness) -> CartilageLayer:
@@ -378,18 +589,24 @@ def extrude_shell(
     )
 
 
-def layers_summary(layers: Iterable[CartilageLayer]) -> list[dict]:
-    """Return per joint: the volume of its cartilage, and each layer's volume, area, mean
-    thickness and overlap (for construct.json)."""
-    by_joint: dict[str, list[CartilageLayer]] = {}
-    for layer in layers:
-        by_joint.setdefault(layer.joint, []).append(layer)
+def layers_summary(
+    layers: Sequence[CartilageLayer], bones: Mapping[str, trimesh.Trimesh]
+) -> list[dict]:
+    """Return per joint: the volume of its cartilage, and each layer's volume, area,
+    thickness, where it was fitted to the joint space, and its overlap with what faces it
+    (`overlap_fractions` against the current `bones`), for construct.json."""
+    by_joint: dict[str, list[tuple[CartilageLayer, float]]] = {}
+    for layer, overlap in zip(layers, overlap_fractions(layers, bones), strict=True):
+        by_joint.setdefault(layer.joint, []).append((layer, overlap))
     return [
         {
             "joint": joint,
-            "kind": group[0].kind,
-            "volume_mm3": round(sum(layer.volume for layer in group), 2),
-            "layers": [layer.summary() for layer in group],
+            "kind": group[0][0].kind,
+            "volume_mm3": round(sum(layer.volume for layer, _ in group), 2),
+            "layers": [
+                layer.summary() | {"overlap_fraction": round(overlap, 3)}
+                for layer, overlap in group
+            ],
         }
         for joint, group in by_joint.items()
     ]

@@ -30,6 +30,7 @@ from vsurgery.geometry.collision import (
     penetration_depth,
     proximity,
 )
+from vsurgery.surgery.cartilage import overlap_fractions
 from vsurgery.surgery.construct import Construct
 from vsurgery.surgery.heightmap import FLUSH_CLOSING_MM, height_map, square_grid
 from vsurgery.surgery.impingement import sweep_extension
@@ -515,8 +516,10 @@ def impingement_checks(construct: Construct, s: CheckSettings) -> list[Check]:
 
 
 def cartilage_checks(construct: Construct, s: CheckSettings) -> list[Check]:
-    """Return warnings for cartilage left between fused bones and for layers that overlap
-    the facing layer over more than `s.cartilage_overlap` of their area."""
+    """Return warnings for cartilage left between fused bones and for layers that reach
+    into what faces them (the facing layer or bone) over more than `s.cartilage_overlap`
+    of their area, measured on the layers as they are; and, for information, where the
+    layers were fitted to a narrow joint space."""
     rows = []
     for layer in construct.cartilage:
         if layer.facing in construct.fused_with(layer.bone) and layer.facing != layer.bone:
@@ -531,22 +534,44 @@ def cartilage_checks(construct: Construct, s: CheckSettings) -> list[Check]:
                     "the bones are fused but this cartilage was not removed",
                 )
             )
-    overlapping = [
-        layer for layer in construct.cartilage if layer.overlap_fraction > s.cartilage_overlap
-    ]
+    layers = construct.cartilage
+    overlaps = overlap_fractions(layers, construct.bones)
+    overlapping = [(o, layer) for o, layer in zip(overlaps, layers, strict=True) if o > 0.0]
+    worst, joints = max(overlaps, default=0.0), sorted({layer.joint for _, layer in overlapping})
+    subject = "all joints"
     if overlapping:
-        worst = max(overlapping, key=lambda layer: layer.overlap_fraction)
-        joints = sorted({layer.joint for layer in overlapping})
+        _, layer = max(overlapping, key=lambda pair: pair[0])
+        subject = f"{len(joints)} joints, worst {layer.joint} ({layer.bone})"
+    rows.append(
+        Check(
+            "cartilage overlap",
+            subject,
+            100.0 * worst,
+            "%",
+            f"<= {100 * s.cartilage_overlap:g}",
+            WARN if worst > s.cartilage_overlap else PASS,
+            "the layers on both sides are together thicker than the joint space at "
+            f"{', '.join(joints)}; gap-limited cartilage fits them to it",
+        )
+    )
+    fitted = [layer for layer in layers if layer.thinned_fraction > 0.0 or layer.trimmed_area]
+    if fitted:
+        most = max(fitted, key=lambda layer: layer.thinned_fraction)
+        trimmed = sum(layer.trimmed_area for layer in fitted)
         rows.append(
             Check(
-                "cartilage overlap",
-                f"{len(joints)} joints, worst {worst.joint} ({worst.bone})",
-                100.0 * worst.overlap_fraction,
+                "cartilage fitted to the joint space",
+                f"{len({layer.joint for layer in fitted})} joints, most {most.joint} "
+                f"({most.bone})",
+                100.0 * most.thinned_fraction,
                 "%",
-                f"<= {100 * s.cartilage_overlap:g}",
-                WARN,
-                "the layers on both sides are together thicker than the joint space at "
-                f"{', '.join(joints)}; gap-adaptive cartilage reduces it",
+                "-",
+                INFO,
+                "thinner than the study's thickness over that share of the layer, where the "
+                f"joint space is narrower than two layers (down to "
+                f"{min(float(layer.thickness.min()) for layer in fitted):.2f} mm); "
+                f"{trimmed:.1f} mm^2 of joint surface left bare where the bones all but touch"
+                f" ({', '.join(sorted({layer.joint for layer in fitted}))})",
             )
         )
     return rows

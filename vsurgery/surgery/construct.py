@@ -59,7 +59,8 @@ class StepRecord:
         }
 
 
-#: The reference study's cartilage: 0.8 mm radiocarpal, 0.7 mm intercarpal.
+#: The reference study's cartilage (0.8 mm radiocarpal, 0.7 mm intercarpal) where the
+#: joint space holds two layers, half of it where it does not (gap-limited).
 DEFAULT_CARTILAGE = CartilageSpec()
 
 
@@ -81,6 +82,8 @@ class Construct:
     fused : the fused blocks.
     history : one `StepRecord` per step performed.
     checks : the `CheckTable` of the finished construct (None until checked).
+    cartilage_spec : how the cartilage was made (None: none was), so that a step that
+        moves a bone can fit the cartilage of its joints to them again.
     """
 
     anatomy: Any
@@ -92,6 +95,7 @@ class Construct:
     fused: tuple[FusedBlock, ...] = ()
     history: tuple[StepRecord, ...] = ()
     checks: Any = None
+    cartilage_spec: CartilageSpec | None = None
     _originals: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -116,6 +120,7 @@ class Construct:
             poses={name: np.eye(4) for name in meshes},
             cartilage=layers,
             ligaments=kept,
+            cartilage_spec=cartilage,
         )
 
     # -- lookups -------------------------------------------------------------------------
@@ -247,7 +252,7 @@ class Construct:
                 for name, mesh in self.bones.items()
             },
             "fused": [{"name": b.name, "bones": list(b.bones)} for b in self.fused],
-            "cartilage": layers_summary(self.cartilage),
+            "cartilage": layers_summary(self.cartilage, self.bones),
             "ligaments": [lig.to_dict(self.bones) for lig in self.ligaments],
             "implants": [implant.to_dict() for implant in self.implants],
             "steps": [record.to_dict() for record in self.history],
