@@ -10,10 +10,10 @@ from vsurgery.errors import SurgeryError
 from vsurgery.surgery.trajectory import (
     Crossing,
     ScrewSpec,
-    aim_screw,
     auto_length,
     bone_paths,
     purchase,
+    screw_options,
     segment_distances,
     shaft_purchases,
 )
@@ -84,10 +84,16 @@ def test_aiming_prefers_the_direction_with_the_longest_purchase():
     head = np.array([8.0, 0.0, 1.5])  # 2 mm from the blocks' +x side
     directions = np.array([[0.0, 0.0, -1.0], [-0.25, 0.0, -0.97], [0.25, 0.0, -0.97]])
     directions /= np.linalg.norm(directions, axis=1, keepdims=True)
-    aim = aim_screw(blocks, head, directions, ("lunate", "triquetrum"), SPEC)
+    options = screw_options(blocks, head, directions, ("lunate", "triquetrum"), SPEC)
     # Leaning toward +x leaves the blocks through their side; toward -x stays longest.
+    aim = options[0]
     np.testing.assert_allclose(aim.axis, directions[1])
     assert aim.length == auto_length(aim.purchase.far_cortex, 1.0, SPEC.lengths)
+    # At 14.5 deg from -z (cos 0.9684) the head, 1.5 mm above the lunate, enters it at
+    # 1.55 mm and leaves at 11.88; the triquetrum runs from 12.91 to its far cortex at
+    # 25.30 mm: a 24 mm screw, whose shaft (from 1.5 mm) has 10.33 + 11.09 mm in bone.
+    assert aim.length == 24.0 and aim.holds
+    assert aim.in_bone == pytest.approx((11.5 - 1.5 + 24.0 * 0.96836 - 12.5) / 0.96836, abs=1e-3)
 
 
 def test_aiming_keeps_the_shaft_out_of_a_joint_that_keeps_moving():
@@ -100,8 +106,9 @@ def test_aiming_keeps_the_shaft_out_of_a_joint_that_keeps_moving():
     # 1.0 mm from its face and so enters it; leaning 11 deg away, the shaft clears it.
     layer = trimesh.creation.box(extents=[0.5, 4.0, 4.0]).apply_translation([1.25, 0, -18])
     held = ("lunate", "triquetrum")
-    assert np.allclose(aim_screw(blocks, head, directions, held, SPEC).axis, straight)
-    aim = aim_screw(blocks, head, directions, held, SPEC, keep_clear=[layer])
+    assert np.allclose(screw_options(blocks, head, directions, held, SPEC)[0].axis, straight)
+    options = screw_options(blocks, head, directions, held, SPEC, keep_clear=[layer])
+    [aim] = options
     np.testing.assert_allclose(aim.axis, leaning)
     with pytest.raises(SurgeryError, match="into a joint that keeps moving"):
-        aim_screw(blocks, head, directions[:1], held, SPEC, keep_clear=[layer])
+        screw_options(blocks, head, directions[:1], held, SPEC, keep_clear=[layer])

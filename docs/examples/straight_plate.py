@@ -40,7 +40,8 @@ def build(construct, placement, length, width, thickness):
 
     from vsurgery.geometry.boolean import difference
     from vsurgery.surgery.implant import Implant
-    from vsurgery.surgery.trajectory import Hole, ScrewSpec, fit_screws
+    from vsurgery.surgery.screw_set import Hole, fit_screws
+    from vsurgery.surgery.trajectory import ScrewSpec
 
     origin, frame = placement.origin, placement.frame
     spec = ScrewSpec(diameter=2.0, head_height=thickness, lengths=tuple(range(6, 21)), margin=1.0)

@@ -88,6 +88,26 @@ def intersects(
     )
 
 
+def cylinder_intersects(
+    start: np.ndarray, end: np.ndarray, radius: float, targets: list[Collider]
+) -> bool:
+    """Return whether the solid cylinder of `radius` mm about the segment from `start` to
+    `end` (3,) mm (a screw's shaft) touches any of the `targets` (an exact FCL cylinder,
+    no tessellation)."""
+    start, end = np.asarray(start, dtype=np.float64), np.asarray(end, dtype=np.float64)
+    length = float(np.linalg.norm(end - start))
+    z = (end - start) / length
+    x = np.cross(z, np.eye(3)[int(np.argmin(np.abs(z)))])
+    x /= np.linalg.norm(x)
+    pose = fcl.Transform(np.column_stack([x, np.cross(z, x), z]), 0.5 * (start + end))
+    shaft = fcl.CollisionObject(fcl.Cylinder(radius, length), pose)
+    request = fcl.CollisionRequest(num_max_contacts=1, enable_contact=False)
+    return any(
+        fcl.collide(shaft, target.placed(), request, fcl.CollisionResult()) > 0
+        for target in targets
+    )
+
+
 def proximity(
     a: Collider,
     b: Collider,

@@ -145,6 +145,8 @@ class CheckSettings:
     standoff : the plate may stand this far off a bone it rests on before a warning.
     screw_clearance : screws closer than this draw a warning (touching ones fail).
     min_purchase : a screw with less of its shaft in bone draws a warning.
+    min_shaft_share : so does one with a smaller share of its shaft below the plate in
+        bone (a long screw through a gap under the plate).
     tip_margin : a tip closer than this to the far cortex draws a warning (past it fails).
     closing : the bone surface a plate's protrusion is measured against is closed by a
         disc of this radius (joint lines and the pit where bones meet filled in).
@@ -156,6 +158,7 @@ class CheckSettings:
     standoff: float = 1.0
     screw_clearance: float = 0.5
     min_purchase: float = 6.0
+    min_shaft_share: float = 0.6
     tip_margin: float = 0.5
     closing: float = FLUSH_CLOSING_MM
     cartilage_overlap: float = 0.05
@@ -379,6 +382,18 @@ def screw_checks(construct: Construct, implant: Implant, s: CheckSettings) -> li
                 f">= {s.min_purchase:g}",
                 WARN if inside < s.min_purchase else PASS,
                 "length of the shaft in bone",
+            )
+        )
+        share = inside / (screw.length - screw.head_height)
+        rows.append(
+            Check(
+                "screw shaft in bone",
+                subject,
+                100.0 * share,
+                "%",
+                f">= {100 * s.min_shaft_share:g}",
+                WARN if share < s.min_shaft_share - 1e-9 else PASS,
+                "share of the shaft below the plate that lies in bone (the rest is in a gap)",
             )
         )
         got = purchase(path, screw.holds, max_gap=np.inf)

@@ -212,8 +212,7 @@ class Screw:
     @cached_property
     def _solid(self) -> trimesh.Trimesh:
         r_head = self.head_diameter / 2.0
-        # The locking head tapers (a 10 deg half-angle thread cone) down to the shaft.
-        r_under = max(r_head - self.head_height * np.tan(np.radians(10.0)), self.diameter / 2)
+        r_under = head_radius_under(self.head_diameter, self.head_height, self.diameter)
         r = self.diameter / 2.0
         chamfer = min(0.3, 0.5 * (self.length - self.head_height))
         profile = np.array(
@@ -256,6 +255,13 @@ class Screw:
             "angulation_deg": self.angulation_deg,
             "cone_deg": self.cone_deg,
         }
+
+
+def head_radius_under(head_diameter: float, head_height: float, diameter: float) -> float:
+    """Return the radius (mm) of a locking head where it meets the shaft: it tapers from
+    `head_diameter` over `head_height` along a 10 deg half-angle thread cone, down to no
+    less than the shaft's `diameter`."""
+    return max(0.5 * head_diameter - head_height * np.tan(np.radians(10.0)), 0.5 * diameter)
 
 
 def _any_perpendicular(axis: np.ndarray) -> np.ndarray:

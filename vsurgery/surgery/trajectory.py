@@ -9,15 +9,13 @@ and the distance to the far cortex are exact to the surface mesh, with no sampli
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 import trimesh
 
 from vsurgery.errors import SurgeryError
-from vsurgery.geometry.collision import Collider, intersects
-from vsurgery.geometry.transforms import cone_directions
-from vsurgery.surgery.implant import Placement, Screw, ScrewChoice, screw_axis, screw_choice
+from vsurgery.geometry.collision import Collider, cylinder_intersects
 
 
 @dataclass(frozen=True)
@@ -61,9 +59,10 @@ def bone_paths(
             & (leaving[1:] == leaving[:-1])
         )
         rays, t, leaving = rays[distinct], t[distinct], leaving[distinct]
-        for ray in np.unique(rays):
-            hits = rays == ray
-            paths[ray].extend(_stretches(name, t[hits], leaving[hits]))
+        # The hits are sorted by ray: split them into each ray's run at once.
+        starts_at = np.flatnonzero(np.r_[True, rays[1:] != rays[:-1]])
+        for first, last in zip(starts_at, np.r_[starts_at[1:], len(rays)], strict=True):
+            paths[rays[first]].extend(_stretches(name, t[first:last], leaving[first:last]))
     return [sorted(p, key=lambda c: c.enter) for p in paths]
 
 
@@ -191,7 +190,13 @@ class ScrewSpec:
     """What aiming and sizing a screw needs to know: shaft `diameter`, `head_height`, the
     stock `lengths` (mm), the `margin` to leave short of the far cortex, the longest
     `max_gap` (a joint space) it may cross between two held bones, the least `min_purchase`
-    in each held bone, and the `clearance` to keep from other screws (mm)."""
+    in each held bone, and the `clearance` to keep from other screws (mm).
+
+    A screw *holds* (what a surgeon accepts) when its shaft below the plate (from
+    `head_height` to its tip) has at least `min_shaft_in_bone` mm in bone, and that is at
+    least `min_shaft_share` of it: a long screw in a gap under the plate holds no better
+    than a short one.
+    """
 
     diameter: float
     head_height: float
@@ -200,15 +205,29 @@ class ScrewSpec:
     max_gap: float = 2.5
     min_purchase: float = 3.0
     clearance: float = 0.5
+    min_shaft_in_bone: float = 6.0
+    min_shaft_share: float = 0.6
 
 
 @dataclass(frozen=True)
 class Aim:
-    """A chosen trajectory: unit `axis`, stock `length` (mm) and what it holds."""
+    """A trajectory a screw could take: unit `axis`, stock `length` (mm), what it holds
+    (`purchase`), how much of its shaft below the plate lies in bone (`in_bone`, mm),
+    whether that is enough (`holds`: `ScrewSpec.min_shaft_in_bone` and `min_shaft_share`)
+    and its `score` among the directions of its hole (higher is better)."""
 
     axis: np.ndarray
     length: float
     purchase: Purchase
+    in_bone: float = 0.0
+    holds: bool = False
+    score: float = 0.0
+
+
+def shaft_in_bone(crossings: Sequence[Crossing], length: float, head_height: float) -> list[float]:
+    """Return, per crossing, the length (mm) of a screw's shaft in that bone: the part of
+    the screw from `head_height` (the plate's underside) to `length` (its tip)."""
+    return [max(0.0, min(c.exit, length) - max(c.enter, head_height)) for c in crossings]
 
 
 def shaft_purchases(
@@ -281,166 +300,102 @@ def size_screw(
     spec: ScrewSpec,
     screw: str = "screw",
     block: tuple[str, ...] = (),
+    length: float | None = None,
 ) -> Aim:
-    """Return the stock length of a screw from `head` along `axis` that holds `holds` and
-    ends `spec.margin` short of the far cortex (`shaft_purchases`, within the fused
-    `block`); a trajectory that cannot hold them is a `SurgeryError` naming the screw."""
+    """Return the screw from `head` along `axis` that holds `holds`, of `length` mm or else
+    of the stock length that ends `spec.margin` short of the far cortex
+    (`shaft_purchases`, within the fused `block`); a trajectory that cannot hold them is a
+    `SurgeryError` naming the screw."""
     [got] = shaft_purchases(bones, head, axis, holds, spec, block)
     if not got.valid:
         raise SurgeryError(
             f"{screw}: its trajectory cannot hold {' and '.join(holds)}: {got.reason}"
         )
-    return Aim(
-        np.asarray(axis, float), auto_length(got.far_cortex, spec.margin, spec.lengths, screw), got
-    )
+    if length is None:
+        length = auto_length(got.far_cortex, spec.margin, spec.lengths, screw)
+    return _aim(np.asarray(axis, float), float(length), got, spec)
 
 
-def aim_screw(
+def _aim(axis: np.ndarray, length: float, got: Purchase, spec: ScrewSpec, rank: float = 0.0):
+    """Return the `Aim` of a screw of `length` mm along `axis` with purchase `got`; `rank`
+    (0 to 1) is the direction's place in its hole's cone, straight first."""
+    in_bone = float(sum(shaft_in_bone(got.crossings, length, spec.head_height)))
+    shaft = length - spec.head_height
+    holds = in_bone >= spec.min_shaft_in_bone - 1e-9 and in_bone >= spec.min_shaft_share * shaft
+    # A side breaking out of the cortex costs 2 mm of purchase; straighter screws win
+    # ties (a millimetre is worth 20 directions).
+    score = in_bone - 2.0 * got.breakouts - 0.05 * rank
+    return Aim(axis, length, got, in_bone, holds, score)
+
+
+def screw_options(
     bones: Mapping[str, trimesh.Trimesh],
     head: np.ndarray,
     directions: np.ndarray,
     holds: tuple[str, ...],
     spec: ScrewSpec,
-    avoid: Sequence[tuple[np.ndarray, np.ndarray, float]] = (),
     screw: str = "screw",
     block: tuple[str, ...] = (),
     keep_clear: Sequence[trimesh.Trimesh] = (),
-) -> Aim:
-    """Return the best of `directions` (k, 3) for a screw from `head` (mm) that must hold
-    `holds`: the longest purchase in bone at its stock length, the straighter one (the
-    first directions) on a tie, keeping `spec.clearance` from the shafts in `avoid` (each
-    (start, end, diameter), mm), its shaft within the fused `block` (`shaft_purchases`)
-    and out of the solids `keep_clear` (the cartilage of joints that keep moving, which a
-    shaft breaking out of the side of its bone would enter).
+    length: float | None = None,
+) -> list[Aim]:
+    """Return the trajectories among `directions` (k, 3) that a screw from `head` (mm) that
+    must hold `holds` could take, best first (`Aim.score`: the most shaft in bone at its
+    stock length, or at `length` mm if given, the straighter on a tie).
+
+    Each must hold the bones in order at a stock length, with `spec.min_purchase` in each,
+    its shaft within the fused `block` (`shaft_purchases`) and out of the solids
+    `keep_clear` (the cartilage of joints that keep moving, which a shaft breaking out of
+    the side of its bone would enter). Whether the screws of a plate keep clear of each
+    other is for `vsurgery.surgery.screw_set` to decide.
 
     Raises `SurgeryError` naming the screw and the commonest reason when none will do.
     """
     head = np.asarray(head, dtype=np.float64)
     purchases = shaft_purchases(bones, head, directions, holds, spec, block)
-    best: tuple[float, Aim] | None = None
+    boxes = np.array([solid.bounds for solid in keep_clear]).reshape(-1, 2, 3)
+    options: list[Aim] = []
     reasons: dict[str, int] = {}
     for rank, (axis, got) in enumerate(zip(directions, purchases, strict=True)):
         reason = got.reason
         if got.valid:
-            length = stock_length(got.far_cortex, spec.margin, spec.lengths) or 0.0
-            shaft = (head + spec.head_height * axis, head + length * axis)
-            held = [max(0.0, min(c.exit, length) - c.enter) for c in got.crossings]
+            size = length or stock_length(got.far_cortex, spec.margin, spec.lengths) or 0.0
+            held = shaft_in_bone(got.crossings, size, spec.head_height)
             thinnest = got.crossings[int(np.argmin(held))].bone
-            if not length:
+            if not size:
                 reason = "too short for any stock length"
             elif min(held) < spec.min_purchase:
                 reason = f"less than {spec.min_purchase:.0f} mm in {thinnest}"
-            elif any(_too_close(shaft, spec, other) for other in avoid):
-                reason = "too close to another screw"
-            elif _enters(shaft, spec.diameter, keep_clear):
+            elif _enters(
+                (head + spec.head_height * axis, head + size * axis), spec, keep_clear, boxes
+            ):
                 reason = "into a joint that keeps moving"
             else:
-                # A side breaking out of the cortex costs 2 mm of purchase; straighter
-                # screws win ties (a millimetre is worth 20 directions).
-                score = sum(held) - 2.0 * got.breakouts - 0.05 * rank / len(directions)
-                if best is None or score > best[0]:
-                    best = (score, Aim(axis, float(length), got))
+                options.append(_aim(axis, float(size), got, spec, rank / len(directions)))
                 continue
         reasons[reason] = reasons.get(reason, 0) + 1
-    if best is None:
+    if not options:
         common = max(reasons, key=reasons.get) if reasons else "no direction to try"
         raise SurgeryError(
             f"{screw}: no direction in its hole's cone holds {' and '.join(holds)} "
             f"({len(directions)} tried; commonest reason: {common})"
         )
-    return best[1]
+    return sorted(options, key=lambda aim: -aim.score)
 
 
 def _enters(
-    shaft: tuple[np.ndarray, np.ndarray], diameter: float, solids: Sequence[trimesh.Trimesh]
-) -> bool:
-    """Whether a shaft of `diameter` mm from shaft[0] to shaft[1] (mm) touches any of
-    `solids` (only those whose box it reaches are queried)."""
-    ends = np.vstack(shaft)
-    lo, hi = ends.min(axis=0) - diameter, ends.max(axis=0) + diameter
-    near = [s for s in solids if np.all(s.bounds[0] <= hi) and np.all(s.bounds[1] >= lo)]
-    if not near:
-        return False
-    cylinder = Collider(
-        trimesh.creation.cylinder(radius=0.5 * diameter, segment=ends, sections=16)
-    )
-    return any(intersects(cylinder, Collider.of(s)) for s in near)
-
-
-def _too_close(
     shaft: tuple[np.ndarray, np.ndarray],
     spec: ScrewSpec,
-    other: tuple[np.ndarray, np.ndarray, float],
+    solids: Sequence[trimesh.Trimesh],
+    boxes: np.ndarray,
 ) -> bool:
-    distance = segment_distances(shaft[0][None], shaft[1][None], other[0][None], other[1][None])[0]
-    return bool(distance < 0.5 * (spec.diameter + other[2]) + spec.clearance)
-
-
-@dataclass(frozen=True)
-class Hole:
-    """A screw hole of a plate where the plate is placed: `head` (3,) mm where a screw's
-    head sits (flush with the plate's outer surface), the nominal `axis` (unit (3,), into
-    the bone), the angulation `cone_deg` it allows, and the bones its screw must hold."""
-
-    name: str
-    head: np.ndarray
-    axis: np.ndarray
-    cone_deg: float
-    holds: tuple[str, ...]
-
-
-def fit_screws(
-    bones: Mapping[str, trimesh.Trimesh],
-    holes: Sequence[Hole],
-    placement: Placement,
-    spec: ScrewSpec,
-    head_diameter: float,
-    block: tuple[str, ...] = (),
-    keep_clear: Sequence[trimesh.Trimesh] = (),
-) -> tuple[tuple[Screw, ...], Placement]:
-    """Return a screw in each hole, and the placement with every screw's final choice.
-
-    A screw whose choice gives a tilt goes that way; the others are aimed within their
-    hole's cone for the most purchase (`aim_screw`: 37 directions, clear of the screws
-    placed before them). A screw without a chosen length gets the longest stock length
-    that ends `spec.margin` short of the far cortex. `block` names the bones fused with
-    the held ones, which a shaft may graze; an aimed shaft keeps out of `keep_clear`.
-    """
-    frame = placement.frame
-    screws: list[Screw] = []
-    choices: dict[str, ScrewChoice] = {}
-    avoid: list[tuple[np.ndarray, np.ndarray, float]] = []
-    for hole in holes:
-        choice = placement.choice(hole.name)
-        where = f"screw {hole.name}"
-        if choice.aimed:
-            axis = screw_axis(hole.axis, choice, frame)
-            if choice.length is not None:  # the surgeon's own: the checks judge it
-                length = choice.length
-            else:
-                length = size_screw(bones, hole.head, axis, hole.holds, spec, where, block).length
-        else:
-            directions = cone_directions(hole.axis, hole.cone_deg, 3, 12, reference=frame[:, 0])
-            aim = aim_screw(
-                bones, hole.head, directions, hole.holds, spec, avoid, where, block, keep_clear
-            )
-            axis = aim.axis
-            length = choice.length if choice.length is not None else aim.length
-        screw = Screw(
-            name=hole.name,
-            head=hole.head,
-            axis=axis,
-            length=float(length),
-            diameter=spec.diameter,
-            head_diameter=head_diameter,
-            head_height=spec.head_height,
-            holds=hole.holds,
-            hole_axis=hole.axis,
-            cone_deg=hole.cone_deg,
-            seat=hole.head,
-            reference=frame[:, 0],
-        )
-        screws.append(screw)
-        avoid.append((hole.head + spec.head_height * screw.axis, screw.tip, spec.diameter))
-        choices[hole.name] = screw_choice(hole.axis, screw.axis, frame, screw.length)
-    return tuple(screws), replace(placement, screws=choices)
+    """Whether a shaft of `spec.diameter` from shaft[0] to shaft[1] (mm) touches any of
+    `solids` (only those whose box, in `boxes` (k, 2, 3) mm, it reaches are queried)."""
+    if not len(solids):
+        return False
+    ends = np.vstack(shaft)
+    lo, hi = ends.min(axis=0) - spec.diameter, ends.max(axis=0) + spec.diameter
+    near = np.flatnonzero(np.all((boxes[:, 0] <= hi) & (boxes[:, 1] >= lo), axis=1))
+    return bool(len(near)) and cylinder_intersects(
+        ends[0], ends[1], 0.5 * spec.diameter, [Collider.of(solids[i]) for i in near]
+    )

@@ -44,7 +44,8 @@ from vsurgery.geometry.collision import Collider, intersects, proximity
 from vsurgery.geometry.transforms import apply, frame_from_normal, rotation_about, tilted, unit
 from vsurgery.surgery.heightmap import HeightMap, height_map, square_grid
 from vsurgery.surgery.implant import Implant, Placement, Reamer, ScrewChoice
-from vsurgery.surgery.trajectory import Hole, bone_paths, fit_screws, purchase
+from vsurgery.surgery.screw_set import Hole, fit_screws
+from vsurgery.surgery.trajectory import bone_paths, purchase
 from vsurgery_fca_plates.screws import (
     CIRCLE_SEGMENTS,
     CONE_DEG,

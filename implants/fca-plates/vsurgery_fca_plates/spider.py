@@ -32,7 +32,7 @@ Placement (`place`), as the surgeon does it:
    centre to where the bones meet under the seat rather than on the surface, which the
    lunate's dorsal lip overhangs. Steps 2 and 3 are repeated once at the new centre.
 Each screw is then aimed within its cone for the most purchase and sized to end the
-margin short of the far cortex (`vsurgery.surgery.trajectory.fit_screws`). The reamer is a
+margin short of the far cortex (`vsurgery.surgery.screw_set.fit_screws`). The reamer is a
 disc 0.5 mm wider than the plate that cuts the four bones above the seat.
 """
 
@@ -48,7 +48,8 @@ from vsurgery.errors import SurgeryError
 from vsurgery.geometry.transforms import cone_directions, frame_from_normal
 from vsurgery.surgery.heightmap import FLUSH_CLOSING_MM, HeightMap, height_map, square_grid
 from vsurgery.surgery.implant import Implant, Placement, Reamer, ScrewChoice
-from vsurgery.surgery.trajectory import Hole, bone_paths, fit_screws
+from vsurgery.surgery.screw_set import Hole, fit_screws
+from vsurgery.surgery.trajectory import bone_paths
 from vsurgery_fca_plates.screws import (
     CONE_DEG,
     HEAD_DIAMETER,
