@@ -105,3 +105,24 @@ def test_checks_are_invariant_under_a_rigid_motion_of_the_whole_construct(fca_co
                 # Within the sampling: 0.05 mm or deg; a point of a 0.5 mm grid for a share.
                 tolerance = 0.5 if a.unit == "%" else 0.05
                 assert a.value == pytest.approx(b.value, abs=tolerance), (a.check, a.subject)
+
+
+def test_a_line_of_action_through_bone_is_a_warning(fca_constructs):
+    from vsurgery.surgery.checks import ligament_checks
+    from vsurgery.surgery.ligaments import Insertion
+
+    construct = fca_constructs["dorsal"]
+    dic = next(lig for lig in construct.ligaments if lig.abbreviation == "DIC-Td")
+    # As placed, its straight spring cuts the capitate (information for the FE model)
+    # and its line of action wraps over it, clear.
+    [row] = [r for r in ligament_checks(construct) if r.subject.startswith("DIC-Td")]
+    assert row.status == "info" and dic.to_dict(construct.bones)["line_of_action_clear"]
+    # Its via point dropped into the capitate's centre: the line of action now cuts it.
+    sunk = replace(dic, via=(Insertion("capitate", construct.landmarks("capitate").centroid),))
+    moved = replace(
+        construct, ligaments=tuple(sunk if l is dic else l for l in construct.ligaments)
+    )
+    [row] = [r for r in ligament_checks(moved) if r.subject.startswith("DIC-Td")]
+    assert row.status == "warn" and "line of action also cuts capitate" in row.note
+    assert row.value > 5.0  # mm of the path in bone: from the surface to the centre and back
+    assert not sunk.to_dict(moved.bones)["line_of_action_clear"]

@@ -593,9 +593,11 @@ def cartilage_checks(construct: Construct, s: CheckSettings) -> list[Check]:
 
 
 def ligament_checks(construct: Construct) -> list[Check]:
-    """Return, for information, each ligament whose straight spring between its insertion
-    centres runs through bone (the FE model's springs are straight: it needs to know), and
-    whether its line of action over the bones still clears them."""
+    """Return, for each ligament whose straight spring between its insertion centres runs
+    through bone, a row for information (the FE model's springs are straight: it needs to
+    know, and follows the line of action's via points instead); a warning where the line
+    of action itself, insertion to via points to insertion, cuts a bone of the finished
+    construct (a bone moved or the wrapping failed: the springs would run through it)."""
     rows = []
     for lig in construct.ligaments:
         straight, path = lig.crossings(construct.bones)
@@ -608,8 +610,9 @@ def ligament_checks(construct: Construct) -> list[Check]:
             if straight
             else "a straight spring clears the bones"
         )
+        cuts = ", ".join(f"{bone} {mm:.1f} mm" for bone, mm in path.items())
         note += (
-            f"; its line of action also cuts {', '.join(path)}"
+            f"; its line of action also cuts {cuts}"
             if path
             else f"; its line of action wraps over the {', '.join(wraps)}"
             if wraps
@@ -619,10 +622,10 @@ def ligament_checks(construct: Construct) -> list[Check]:
             Check(
                 "ligament line of action",
                 f"{lig.abbreviation} ({lig.bones[0]}-{lig.bones[1]})",
-                float(sum(straight.values())),
+                float(sum(path.values()) if path else sum(straight.values())),
                 "mm",
                 "0 in bone",
-                INFO,
+                WARN if path else INFO,
                 note,
             )
         )

@@ -144,7 +144,8 @@ class Ligament:
     def to_dict(self, bones: Mapping[str, trimesh.Trimesh] | None = None) -> dict[str, Any]:
         """Return the ligament as plain data (for construct.json); with the current `bones`
         also how much of a straight spring between the insertion centres, and of the
-        line of action, lies inside each bone (mm)."""
+        line of action, lies inside each bone (mm), and whether the line of action (what
+        the FE model's springs follow) is clear of them."""
         data = {
             "name": self.name,
             "abbreviation": self.abbreviation,
@@ -165,6 +166,7 @@ class Ligament:
             straight, path = self.crossings(bones)
             data["straight_in_bone_mm"] = {b: round(mm, 2) for b, mm in straight.items()}
             data["path_in_bone_mm"] = {b: round(mm, 2) for b, mm in path.items()}
+            data["line_of_action_clear"] = not path
         return data
 
     def crossings(
