@@ -8,6 +8,7 @@ import textwrap
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from vsurgery.plugins.manager import PluginManager, get_plugin_manager
@@ -93,3 +94,60 @@ def fca_constructs(shipped_wrist):
         ).run(registry)
         for name in ("dorsal", "radial")
     }
+
+
+def _shafts_in_bone(construct, implant) -> list[tuple[float, float]]:
+    """Each screw's shaft below the plate in bone (mm) and its share of that shaft,
+    measured apart from the checks: exact ray crossings of the pre-operative bones where
+    they are now, from the plate's underside to the tip."""
+    from vsurgery.surgery.trajectory import bone_paths, shaft_in_bone
+
+    bones = {b: construct.original(b) for b in construct.bones}
+    paths = bone_paths(
+        bones,
+        np.array([s.head for s in implant.screws]),
+        np.array([s.axis for s in implant.screws]),
+    )
+    out = []
+    for screw, path in zip(implant.screws, paths, strict=True):
+        inside = sum(shaft_in_bone(path, screw.length, screw.head_height))
+        out.append((inside, inside / (screw.length - screw.head_height)))
+    return out
+
+
+def _accepted(construct) -> None:
+    """Assert what a surgeon accepts (issue 16): every screw has 6 mm of its shaft below
+    the plate in bone and 60 % of it, the implants clear the radius to 40 deg of
+    extension, no two cartilage layers meet, every ligament's line of action stays out of
+    bone, and the check table has nothing to accept: no warning, no failure."""
+    from vsurgery.geometry.collision import Collider, intersects
+    from vsurgery.surgery.cartilage import overlap_fractions
+
+    table = construct.checks
+    assert not table.failures and not table.warnings, [r.subject for r in table.warnings]
+    [implant] = construct.implants
+    for inside, share in _shafts_in_bone(construct, implant):
+        assert inside >= 6.0 and share >= 0.6
+    sweep = [r for r in table.rows if r.check == "impingement in extension"]
+    assert [r.value for r in sweep] == ["none", "none"]
+    layers = construct.cartilage
+    assert max(overlap_fractions(layers, construct.bones)) == 0.0
+    across = {(layer.joint, layer.bone): layer for layer in layers}
+    for layer in layers:
+        other = across.get((layer.joint, layer.facing))
+        if other is not None:
+            assert not intersects(Collider.of(layer.mesh), Collider.of(other.mesh)), layer.joint
+    for lig in construct.ligaments:
+        assert lig.crossings(construct.bones)[1] == {}, lig.abbreviation
+
+
+@pytest.fixture
+def shafts_in_bone():
+    """`_shafts_in_bone`: each screw's shaft below the plate in bone and its share."""
+    return _shafts_in_bone
+
+
+@pytest.fixture
+def surgeon_accepts():
+    """`_accepted`: assert that a construct holds what issue 16 asks of it."""
+    return _accepted

@@ -17,9 +17,9 @@ PLANS = Path(__file__).parents[1] / "docs" / "plans"
 FOUR = ["lunate", "capitate", "hamate", "triquetrum"]
 
 
-def test_the_dorsal_construct_is_the_studys(fca_constructs):
+def test_the_dorsal_construct_is_the_studys(fca_constructs, surgeon_accepts, shafts_in_bone):
     construct = fca_constructs["dorsal"]
-    assert not construct.checks.failures
+    surgeon_accepts(construct)
     assert "scaphoid" not in construct.bones
     [plate] = construct.implants
     held = [screw.holds for screw in plate.screws]
@@ -31,11 +31,17 @@ def test_the_dorsal_construct_is_the_studys(fca_constructs):
     assert rows["plate protrusion"].value <= 0.3  # flush: reamed into the dorsal surface
     assert all(s.angulation_deg <= 15.0 + 1e-9 for s in plate.screws)
     assert set(construct.fused_with("lunate")) == set(FOUR)
+    # 8 to 10 mm screws, all aimed out of the cone's centre toward deeper bone (they were
+    # 6 to 11 mm, three with 3.6 to 5.9 mm of bone, aimed each for itself at the dome's
+    # converging axes): 6.5 to 8.5 mm of shaft in bone each.
+    lengths = sorted(s.length for s in plate.screws)
+    assert lengths[0] >= 8.0 and lengths[-1] <= 11.0
+    assert min(inside for inside, _ in shafts_in_bone(construct, plate)) >= 6.5
 
 
-def test_the_radial_construct_is_the_studys(fca_constructs):
+def test_the_radial_construct_is_the_studys(fca_constructs, surgeon_accepts, shafts_in_bone):
     construct = fca_constructs["radial"]
-    assert not construct.checks.failures
+    surgeon_accepts(construct)
     [plate] = construct.implants
     # Five screws, each across a fusion site: lunate into triquetrum, capitate into hamate.
     assert sorted(s.holds for s in plate.screws) == sorted(
@@ -44,6 +50,11 @@ def test_the_radial_construct_is_the_studys(fca_constructs):
     assert plate.parameters["offset"] == 2.5 and plate.seat_bones == ("lunate", "capitate")
     holds = [r for r in construct.checks.rows if r.check == "screw holds"]
     assert len(holds) == 5 and all(r.status == "pass" for r in holds)
+    # 19 to 26 mm screws, 16 to 23 mm of bone each; the plate, moved clear of the radius
+    # through the sweep, no longer touches it at 37.2 deg.
+    lengths = sorted(s.length for s in plate.screws)
+    assert lengths[0] >= 19.0 and lengths[-1] <= 26.0
+    assert min(inside for inside, _ in shafts_in_bone(construct, plate)) >= 15.0
 
 
 def test_a_plan_file_reads_into_its_steps():

@@ -30,27 +30,36 @@ the capitate under it; the lunate pad sits `offset` lower. Any bone of the two s
 above the plate's underside is burred away (a reamer the shape of the plate, 0.5 mm wider),
 so the plate rests on both bones. The plate then slides (up to 4 mm along and 2 mm across
 its axis) and turns (up to 30 deg about its normal) as little as it must to stand 0.5 mm
-clear of the joints that keep moving: the radiocarpal joint proximally, the
-capitate-trapezoid joint distally.
+clear of the joints that keep moving (the radiocarpal joint proximally, the
+capitate-trapezoid joint distally) and of the radius all through extension to 40 deg (the
+checks' sweep, sampled every 2 deg, `vsurgery.surgery.impingement`), resting on the
+capitate again, with every screw holding there: at least 6 mm and 60 % of the shaft below
+the plate in bone (`vsurgery.surgery.screw_set.choose_screw_set`); failing the clearance,
+a move that only keeps clear; failing the screws, the clear move whose screws hold best.
+The holes' design angle is toward palmar on either side: on a left wrist the plate's e2
+axis points dorsally, and the azimuth turns with it.
 """
 
 from __future__ import annotations
 
 import manifold3d
 import numpy as np
+import trimesh
 
 from vsurgery.errors import SurgeryError
 from vsurgery.geometry.collision import Collider, intersects, proximity
 from vsurgery.geometry.transforms import apply, frame_from_normal, rotation_about, tilted, unit
 from vsurgery.surgery.heightmap import HeightMap, height_map, square_grid
+from vsurgery.surgery.impingement import extension_axis
 from vsurgery.surgery.implant import Implant, Placement, Reamer, ScrewChoice
-from vsurgery.surgery.screw_set import Hole, fit_screws
+from vsurgery.surgery.screw_set import Hole, choose_screw_set, fit_screws
 from vsurgery.surgery.trajectory import bone_paths, purchase
 from vsurgery_fca_plates.screws import (
     CIRCLE_SEGMENTS,
     CONE_DEG,
     HEAD_DIAMETER,
     drilled,
+    fixation,
     placed,
     screw_spec,
     slab,
@@ -81,6 +90,15 @@ SLIDE_MM = 4.0
 CLEARANCE_MM = 0.5
 #: The bones outside the fusion the plate must keep clear of.
 AVOID = ("radius", "ulna", "trapezoid", "trapezium", "scaphoid")
+#: The extension the plate must clear the radius through, deg (the checks' sweep), and
+#: the step it is sampled at: the plate moves under 0.4 mm a degree relative to the
+#: radius, so that at a 2 deg step the clearance covers what lies between two samples.
+EXTENSION_DEG = 40.0
+SWEEP_STEP_DEG = 2.0
+#: Clear moves whose screw sets are tried before the search settles for the best of the
+#: first `FALLBACK_SETS` of them.
+MAX_SCREW_SETS = 30
+FALLBACK_SETS = 5
 
 
 def _radial_map(construct, centre: np.ndarray, frame: np.ndarray, half: float) -> HeightMap:
@@ -126,10 +144,8 @@ def place(
         frame = frame_from_normal(normal, ends["capitate"] - ends["lunate"])
         centre = 0.5 * (ends["lunate"] + ends["capitate"]) + 20.0 * normal
     origin = _rested(construct, centre, frame, pad_spacing)
-    origin, frame = _cleared(construct, origin, frame, pad_spacing, offset, thickness)
-    origin = _rested(construct, origin, frame, pad_spacing)
-    screws = {name: ScrewChoice() for name, *_ in _hole_table(pad_spacing)}
-    return Placement(origin=origin, frame=frame, screws=screws)
+    shape = (pad_spacing, offset, thickness)
+    return _cleared(construct, origin, frame, shape, screw_spec(thickness, screw_margin))
 
 
 def _grid(along: float, across: float, turn: float, steps: tuple[float, float, float]):
@@ -148,12 +164,15 @@ COARSE = (SLIDE_MM, 2.0, 30.0, (1.0, 1.0, 10.0))
 FINE = (1.0, 1.0, 6.0, (0.25, 0.5, 2.0))
 
 
-def _cleared(construct, origin, frame, pad_spacing, offset, thickness):
-    """Return (origin, frame) of the plate slid along and across its axis and turned about
-    its normal (`COARSE`, then `FINE` about the best): the smallest move whose holes' axes
-    hold both their bones (the most of them) and that keeps the plate `CLEARANCE_MM` from
-    the joints that keep moving (the radiocarpal joint proximally, the trapezoid
-    distally), else the clearest of those."""
+def _cleared(construct, origin, frame, shape, spec) -> Placement:
+    """Return the placement of the plate slid along and across its axis and turned about
+    its normal (`COARSE`, then `FINE` about the best), rested on the capitate again: the
+    smallest move that keeps the plate `CLEARANCE_MM` from the joints that keep moving
+    (the radiocarpal joint proximally, the trapezoid distally) and from the radius all
+    through the extension sweep, and where every screw holds (`choose_screw_set`);
+    failing that, of the clear moves the one whose screws hold best, and failing that the
+    clearest move."""
+    pad_spacing, offset, thickness = shape
     solid = placed(plate_solid(pad_spacing, offset, 0.0, thickness), origin, frame)
     # The plate grown by the clearance: clear when it touches nothing (a collision query,
     # much cheaper than a distance).
@@ -162,31 +181,149 @@ def _cleared(construct, origin, frame, pad_spacing, offset, thickness):
         origin,
         frame,
     )
-    lo, hi = grown.bounds[0] - 2 * SLIDE_MM, grown.bounds[1] + 2 * SLIDE_MM
-    # Only the parts of the obstacles within reach of any move matter: crop them (the
-    # radius has some 20 000 faces, a few hundred of them near the plate).
-    obstacles = []
+    # Only the parts of the obstacles within reach of any move matter: crop them to the
+    # ball the grown plate sweeps (the radius has some 20 000 faces, a few hundred of them
+    # near the plate), and query them as one surface (one hierarchy: a move is clear when
+    # it touches none of them).
+    centre = grown.bounds.mean(axis=0)
+    reach = 0.5 * float(np.linalg.norm(np.ptp(grown.bounds, axis=0))) + SLIDE_MM + 1.0
+    parts = []
     for mesh in _obstacles(construct):
-        near = np.all((mesh.triangles_center >= lo) & (mesh.triangles_center <= hi), axis=1)
+        near = np.linalg.norm(mesh.triangles_center - centre, axis=1) <= reach
         if near.any():
-            obstacles.append(Collider(mesh.submesh([np.flatnonzero(near)], append=True)))
-    holes = _holes(origin, frame, pad_spacing, offset, thickness)
-    parts = (Collider.of(solid), Collider.of(grown), obstacles, holes)
-    move = _best_move(construct, origin, frame, parts, _grid(*COARSE))
-    fine = []
-    for along, across, turn in _grid(*FINE):
-        step = rotation_about(move[:3, :3] @ frame[:, 2], turn, apply(move, origin[None])[0])
-        step[:3, 3] += along * (move[:3, :3] @ frame[:, 0]) + across * (move[:3, :3] @ frame[:, 1])
-        fine.append(step @ move)
-    move = _best_move(construct, origin, frame, parts, [move, *fine])
-    return apply(move, origin[None])[0], move[:3, :3] @ frame
+            parts.append(mesh.submesh([np.flatnonzero(near)], append=True))
+    obstacle = Collider(trimesh.util.concatenate(parts)) if parts else None
+    search = _Search(
+        construct, origin, frame, shape, spec, Collider.of(solid), Collider.of(grown), obstacle
+    )
+    move, placement = search.first(_grid(*COARSE))
+    if not search.accepted:
+        fine = []
+        for along, across, turn in _grid(*FINE):
+            step = rotation_about(move[:3, :3] @ frame[:, 2], turn, apply(move, origin[None])[0])
+            step[:3, 3] += along * (move[:3, :3] @ frame[:, 0]) + across * (
+                move[:3, :3] @ frame[:, 1]
+            )
+            fine.append(step @ move)
+        _, placement = search.first([move, *fine])
+    return placement
 
 
-def _best_move(construct, origin, frame, parts, moves) -> np.ndarray:
-    """Return the transform (4, 4) of the first of `moves` ((along, across, turn) about
-    the plate's frame, or transforms) whose holes hold the most bones and that is clear,
-    else of the clearest of those."""
-    plate, grown, obstacles, holes = parts
+class _Search:
+    """The moves of one plate tried in order (`first`): where the plate, rested on the
+    capitate, keeps clear of the obstacles and of the radius all through the extension
+    sweep, and whether its screws hold there."""
+
+    def __init__(self, construct, origin, frame, shape, spec, plate, grown, obstacle):
+        self.construct, self.origin, self.frame = construct, origin, frame
+        self.shape, self.spec = shape, spec
+        self.plate, self.grown, self.obstacle = plate, grown, obstacle
+        self.fixation = fixation(construct, PLATED)
+        radius = construct.bones.get("radius")
+        self.radius = None if radius is None else Collider.of(radius)
+        self.sweep = _sweep(construct)
+        self.accepted = False
+
+    def touches(self, solid: Collider, move: np.ndarray) -> bool:
+        """Whether `solid` (the plate or the plate grown by the clearance) moved by `move`
+        (4, 4) touches an obstacle, or the radius at any sampled degree of extension."""
+        if self.obstacle is not None and intersects(solid, self.obstacle, move):
+            return True
+        return self.radius is not None and any(
+            intersects(solid, self.radius, turn @ move) for turn in self.sweep
+        )
+
+    def clearance(self, move: np.ndarray) -> float:
+        """The least distance (mm) of the plate moved by `move` from the obstacles and
+        from the radius through the sweep."""
+        distances = [np.inf]
+        if self.obstacle is not None:
+            distances.append(proximity(self.plate, self.obstacle, move).distance)
+        if self.radius is not None:
+            distances += [
+                proximity(self.plate, self.radius, t @ move).distance for t in self.sweep
+            ]
+        return float(min(distances))
+
+    def rested(self, move: np.ndarray) -> tuple[np.ndarray, Placement]:
+        """Return the plate moved by `move` (4, 4) and then rested on the capitate: the
+        whole motion (4, 4) and its placement."""
+        pad_spacing = self.shape[0]
+        frame = move[:3, :3] @ self.frame
+        moved = apply(move, self.origin[None])[0]
+        origin = _rested(self.construct, moved, frame, pad_spacing)
+        motion = move.copy()
+        motion[:3, 3] += origin - moved
+        screws = {name: ScrewChoice() for name, *_ in _hole_table(pad_spacing)}
+        return motion, Placement(origin=origin, frame=frame, screws=screws)
+
+    def screw_set(self, placement: Placement, only_holding: bool):
+        """Return the screw set of the plate at `placement` (None: not every screw holds,
+        with `only_holding`; or no set at all)."""
+        holes = _holes(self.construct, placement.origin, placement.frame, *self.shape)
+        block, joints = self.fixation
+        fit = (self.construct.bones, holes, placement, self.spec, HEAD_DIAMETER, block, joints)
+        try:
+            return choose_screw_set(*fit, only_holding=only_holding)
+        except SurgeryError:
+            return None
+
+    def first(self, moves) -> tuple[np.ndarray, Placement]:
+        """Return (motion (4, 4), placement) of the first of `moves` ((along, across,
+        turn) about the plate's frame, or transforms), those whose holes' axes hold the
+        most bones first (`_ranked`), that rested keeps `CLEARANCE_MM` from every obstacle
+        and the sweep and whose screws all hold; else of those that keep clear without the
+        clearance; else (`accepted` stays False) of the clear ones tried the one whose
+        screws hold best; else the clearest."""
+        candidates = self._ranked(moves)
+        tried: list[tuple[np.ndarray, Placement]] = []
+        for solid in (self.grown, self.plate):
+            for move in candidates:
+                if len(tried) == MAX_SCREW_SETS:
+                    break
+                if self.touches(solid, move):
+                    continue
+                motion, placement = self.rested(move)
+                if self.touches(solid, motion):
+                    continue
+                tried.append((motion, placement))
+                if self.screw_set(placement, only_holding=True) is not None:
+                    self.accepted = True
+                    return motion, placement
+        sets = [(self.screw_set(p, only_holding=False), m, p) for m, p in tried[:FALLBACK_SETS]]
+        ranked = [((s.holding, s.in_bone), i) for i, (s, _, _) in enumerate(sets) if s]
+        if ranked:  # clear, but no move lets every screw hold: the one that holds best
+            _, motion, placement = sets[max(ranked)[1]]
+            return motion, placement
+        # None is clear: the clearest.
+        clearest = max(candidates[:FALLBACK_SETS], key=self.clearance)
+        return self.rested(clearest)
+
+    def _ranked(self, moves) -> list[np.ndarray]:
+        """Return `moves` as transforms, those whose holes' nominal axes hold the most
+        bones first (a move whose axes leave their bones is a last resort: the cones give
+        the screws room, but less), each group in the order given."""
+        transforms = _transforms(self.origin, self.frame, moves)
+        holes = _holes(self.construct, self.origin, self.frame, *self.shape)
+        heads = np.vstack([apply(m, np.array([h.head for h in holes])) for m in transforms])
+        axes = np.vstack([np.array([h.axis for h in holes]) @ m[:3, :3].T for m in transforms])
+        paths = bone_paths(self.construct.bones, heads, axes)
+        held = (
+            np.array(
+                [
+                    purchase(path, holes[i % len(holes)].holds, self.spec.max_gap).valid
+                    for i, path in enumerate(paths)
+                ]
+            )
+            .reshape(len(transforms), len(holes))
+            .sum(axis=1)
+        )
+        return [transforms[i] for i in np.argsort(-held, kind="stable")]
+
+
+def _transforms(origin, frame, moves) -> list[np.ndarray]:
+    """Return `moves` ((along, across, turn) about the plate's frame at `origin`, or
+    transforms) as transforms (4, 4)."""
     transforms = []
     for move in moves:
         if isinstance(move, tuple):
@@ -194,39 +331,14 @@ def _best_move(construct, origin, frame, parts, moves) -> np.ndarray:
             move = rotation_about(frame[:, 2], turn, origin)
             move[:3, 3] += along * frame[:, 0] + across * frame[:, 1]
         transforms.append(move)
-    # Each hole must stay over its own bones: its axis must hold both.
-    heads = np.vstack([apply(m, np.array([h.head for h in holes])) for m in transforms])
-    axes = np.vstack([np.array([h.axis for h in holes]) @ m[:3, :3].T for m in transforms])
-    paths = bone_paths(construct.bones, heads, axes)
-    held = (
-        np.array(
-            [
-                purchase(path, holes[i % len(holes)].holds, 2.5).valid
-                for i, path in enumerate(paths)
-            ]
-        )
-        .reshape(len(transforms), len(holes))
-        .sum(axis=1)
-    )
-    candidates = [m for m, n in zip(transforms, held, strict=True) if n == held.max()]
-    touched = []
-    for move in candidates:
-        near = [o for o in obstacles if intersects(grown, o, transform_a=move)]
-        if not near:
-            return move
-        touched.append(near)
-    # None is clear: the clearest, measured to what the grown plate touches (the rest is
-    # farther than the clearance anyway).
-    clearances = [
-        min(proximity(plate, o, transform_a=m).distance for o in near)
-        for m, near in zip(candidates, touched, strict=True)
-    ]
-    return candidates[int(np.argmax(clearances))]
+    return transforms
 
 
-def _holes(origin, frame, pad_spacing: float, offset: float, thickness: float) -> list[Hole]:
-    """Return the plate's holes where it is placed."""
-    axis = tilted(-frame[:, 2], HOLE_TILT_DEG, HOLE_AZIMUTH_DEG, frame[:, 0])
+def _holes(construct, origin, frame, pad_spacing: float, offset: float, thickness: float):
+    """Return the plate's holes where it is placed (their axes toward palmar, whichever
+    side the wrist is: the plate's e2 is palmar on a right wrist, dorsal on a left)."""
+    palmar = 1.0 if frame[:, 1] @ construct.frame.palmar > 0.0 else -1.0
+    axis = tilted(-frame[:, 2], HOLE_TILT_DEG, palmar * HOLE_AZIMUTH_DEG, frame[:, 0])
     holes = []
     for name, pad, holds, centre in _hole_table(pad_spacing):
         drop = offset if pad == "lunate" else 0.0
@@ -247,12 +359,27 @@ def _rested(construct, centre: np.ndarray, frame: np.ndarray, pad_spacing: float
 
 
 def _obstacles(construct):
-    """Return what the plate must keep clear of: the bones outside the fused block near
-    it and the cartilage of joints that keep moving."""
+    """Return what the plate must keep clear of where it lies: the bones outside the fused
+    block near it and the cartilage of joints that keep moving."""
     block = {b for bone in PLATED for b in construct.fused_with(bone)}
     bones = [m for b, m in construct.bones.items() if b not in block and b in AVOID]
     layers = [layer.mesh for layer in construct.moving_cartilage()]
     return [*bones, *layers]
+
+
+def _sweep(construct) -> list[np.ndarray]:
+    """Return the rigid motions (4, 4) of the fused carpus at each sampled degree of
+    extension up to `EXTENSION_DEG`, about the radiolunate joint
+    (`vsurgery.surgery.impingement`): the plate, moved by each, must not meet the radius.
+    None to sample when there is no radiolunate joint."""
+    found = extension_axis(construct)
+    if found is None:
+        return []
+    pivot, axis = found
+    return [
+        rotation_about(axis, angle, pivot)
+        for angle in np.arange(SWEEP_STEP_DEG, EXTENSION_DEG + 1e-9, SWEEP_STEP_DEG)
+    ]
 
 
 def _hole_table(pad_spacing: float) -> list[tuple[str, str, tuple[str, ...], np.ndarray]]:
@@ -329,10 +456,9 @@ def build(
     """Return the plate at `placement`, its five screws and the burr that seats it."""
     construct.require((*PLATED, "triquetrum", "hamate"), "the radial offset plate")
     origin, frame = placement.origin, placement.frame
-    holes = _holes(origin, frame, pad_spacing, offset, thickness)
+    holes = _holes(construct, origin, frame, pad_spacing, offset, thickness)
     spec = screw_spec(thickness, screw_margin)
-    block = tuple(dict.fromkeys(b for bone in PLATED for b in construct.fused_with(bone)))
-    joints = [layer.mesh for layer in construct.moving_cartilage()]
+    block, joints = fixation(construct, PLATED)
     screws, final = fit_screws(
         construct.bones, holes, placement, spec, HEAD_DIAMETER, block, joints
     )

@@ -40,6 +40,14 @@ def screw_spec(thickness: float, margin: float) -> ScrewSpec:
     )
 
 
+def fixation(construct, bones: tuple[str, ...]) -> tuple[tuple[str, ...], list]:
+    """Return, for a plate screwed to `bones`, the bones a screw may graze (those fused
+    with them) and the solids it must keep out of (the cartilage of joints that keep
+    moving, `vsurgery.surgery.construct.Construct.moving_cartilage`)."""
+    block = tuple(dict.fromkeys(b for bone in bones for b in construct.fused_with(bone)))
+    return block, [layer.mesh for layer in construct.moving_cartilage()]
+
+
 def circle(radius: float, centre: tuple[float, float] = (0.0, 0.0)) -> manifold3d.CrossSection:
     """Return a disc of `radius` mm at `centre` in the plate's plane."""
     return manifold3d.CrossSection.circle(radius, CIRCLE_SEGMENTS).translate(centre)

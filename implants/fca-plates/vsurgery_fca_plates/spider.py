@@ -16,24 +16,34 @@ Dimensions (defaults; each is a parameter):
 - a scalloped outer edge: a lobe around each hole, 1 mm narrower between the holes, the
   outline of the spider plates;
 - seven holes evenly spaced on the pitch circle, each taking a 2.4 mm variable-angle
-  locking screw (`vsurgery_fca_plates.screws`) within 15 deg of the plate's normal.
+  locking screw (`vsurgery_fca_plates.screws`) within 15 deg of the plate's normal. The
+  holes' axes are parallel to the normal, not to the dome's: the carpal bones are
+  deepest away from the four-corner point (9 to 15 mm dorso-palmarly 8 to 12 mm from it
+  on the shipped wrist, 6 to 9 mm under the holes), where the cone lets a surgeon aim up
+  to 15 deg outward; normals of the 30 mm dome would converge 10.6 deg toward the pit,
+  leaving 4.4 deg (one capitate screw then had 5.0 mm of bone at best).
 
 Placement (`place`), as the surgeon does it:
 1. centre on the four-corner point: the point of the dorsal surface closest to all four
-   bones at once (a height map of the four bones seen from dorsal);
+   bones at once (a height map of the four bones seen from dorsal; the middle of the few
+   points that tie);
 2. tilt the plate to the plane that needs the least reaming (the normal, within 35 deg of
    the anatomical dorsal axis, for which the dorsal surface under the plate stands least
    above its lowest point on average) and sink it until no part stands more than half the
    flush tolerance above that surface, joint lines and the four-corner pit closed over
    (`vsurgery.surgery.heightmap.FLUSH_CLOSING_MM`) as the extensor tendons glide over
    them: the reaming "until the plate sits flush";
-3. shift (up to 2.5 mm) and turn the plate so that every screw lies over its own bone
-   under the seat and 2.5 and 5 mm deeper, where the screw will be; the shift moves the
-   centre to where the bones meet under the seat rather than on the surface, which the
-   lunate's dorsal lip overhangs. Steps 2 and 3 are repeated once at the new centre.
-Each screw is then aimed within its cone for the most purchase and sized to end the
-margin short of the far cortex (`vsurgery.surgery.screw_set.fit_screws`). The reamer is a
-disc 0.5 mm wider than the plate that cuts the four bones above the seat.
+3. shift (up to 4 mm) and turn the plate, and choose which bone each hole's screw goes
+   into (the bones in their order about the centre, two screws each but the hamate's
+   one), so that the screws hold: every layout is scored at once by how much shaft in
+   bone a screw from each hole could reach within its cone (`screw_reach`), and the best
+   `CANDIDATES` layouts, sunk flush where they lie, are tried in turn until one whose
+   screws all hold, at least 6 mm and 60 % of the shaft below the plate in bone
+   (`vsurgery.surgery.screw_set.choose_screw_set`); failing that, the best of the first
+   `FALLBACK_CANDIDATES` that seat every screw.
+Each screw is then aimed within its cone, the set together, for the most purchase and
+sized to end the margin short of the far cortex (`vsurgery.surgery.screw_set.fit_screws`).
+The reamer is a disc 0.5 mm wider than the plate that cuts the four bones above the seat.
 """
 
 from __future__ import annotations
@@ -48,14 +58,15 @@ from vsurgery.errors import SurgeryError
 from vsurgery.geometry.transforms import cone_directions, frame_from_normal
 from vsurgery.surgery.heightmap import FLUSH_CLOSING_MM, HeightMap, height_map, square_grid
 from vsurgery.surgery.implant import Implant, Placement, Reamer, ScrewChoice
-from vsurgery.surgery.screw_set import Hole, fit_screws
-from vsurgery.surgery.trajectory import bone_paths
+from vsurgery.surgery.screw_set import CONE_RINGS, Hole, choose_screw_set, fit_screws
+from vsurgery.surgery.trajectory import ScrewSpec, bone_paths
 from vsurgery_fca_plates.screws import (
     CONE_DEG,
     HEAD_DIAMETER,
     PLATE_EDGE_MM,
     circle,
     drilled,
+    fixation,
     placed,
     screw_spec,
     slab,
@@ -70,12 +81,16 @@ HOLES = sum(SCREWS_PER_BONE.values())
 #: (a contact for the FE model) without the two surfaces coinciding.
 SEAT_GAP_MM = 0.05
 MAP_SPACING_MM = 0.5
-#: Depths under the seat at which each screw's bone is looked for, mm.
-SEAT_DEPTHS_MM = (0.0, 2.5, 5.0, 7.5)
 #: How far from the anatomical dorsal axis the plate normal is sought, deg.
 TILT_SEARCH_DEG = 35.0
 #: How far the centre may shift from the four-corner point to fit the screws, mm.
 SHIFT_MM = 4.0
+#: Layouts whose screw sets are tried, best estimate first, and how far in turn one must
+#: lie from a better one of the same assignment and shift, deg.
+CANDIDATES = 40
+CANDIDATE_TURN_DEG = 6.0
+#: When none holds every screw, the best layouts whose screw sets are compared in full.
+FALLBACK_CANDIDATES = 5
 
 
 def _pitch_radius(diameter: float, window: float) -> float:
@@ -86,16 +101,6 @@ def hole_positions(diameter: float, window: float) -> np.ndarray:
     """Return the holes' centres (7, 2) mm in the plate's plane, the first on e1."""
     angles = 2.0 * np.pi * np.arange(HOLES) / HOLES
     return _pitch_radius(diameter, window) * np.column_stack([np.cos(angles), np.sin(angles)])
-
-
-def _hole_axis(frame: np.ndarray, uv: np.ndarray, dome_radius: float) -> np.ndarray:
-    """Return a hole's nominal axis: the dome's normal there, into the bone (the holes of
-    a domed plate converge toward the dome's centre of curvature)."""
-    radius = float(np.linalg.norm(uv))
-    slope = radius / np.sqrt(dome_radius**2 - radius**2)
-    outward = frame[:, :2] @ (uv / radius)
-    upward = (slope * outward + frame[:, 2]) / np.sqrt(1.0 + slope**2)
-    return -upward
 
 
 def domed(solid: manifold3d.Manifold, dome_radius: float) -> manifold3d.Manifold:
@@ -133,7 +138,13 @@ def four_corner_point(surface: HeightMap) -> np.ndarray:
         if not len(owned):
             raise SurgeryError(f"{NAME}: the {bone} shows no dorsal surface")
         reach.append(cKDTree(owned).query(surface.uv)[0])
-    return surface.uv[int(np.argmin(np.max(reach, axis=0)))]
+    # The least largest distance is flat over a few grid points: take the middle of those
+    # within half a grid step of it (the first would depend on the grid's direction, and
+    # a left wrist would not mirror a right one).
+    worst = np.max(reach, axis=0)
+    near = np.flatnonzero(worst <= worst.min() + 0.5 * MAP_SPACING_MM)
+    middle = surface.uv[near].mean(axis=0)
+    return surface.uv[near[int(np.argmin(np.linalg.norm(surface.uv[near] - middle, axis=1)))]]
 
 
 def dome_drop(radius: np.ndarray, dome_radius: float) -> np.ndarray:
@@ -235,28 +246,31 @@ def screw_reach(
     frame: np.ndarray,
     grid: np.ndarray,
     dome_radius: float,
-    thickness: float,
+    spec: ScrewSpec,
 ) -> np.ndarray:
     """Return (4, n): for each bone and each point of `grid` (n, 2) in the plate's plane,
-    how deep (mm from the plate's outer surface) a screw there can go while staying in
-    that bone: the longest first stretch in it along the hole's axis or tilted 10 deg
-    four ways (the variable-angle cone lets the surgeon aim)."""
+    the most shaft in bone (mm) a screw from a hole there could have in that bone: its
+    first stretch in the bone, at the stock length that ends `spec.margin` short of where
+    it leaves, the best of the directions of the hole's cone that `choose_screw_set` tries
+    (the axes only: the screw set judges the shafts)."""
     drop = dome_drop(np.linalg.norm(grid, axis=1), dome_radius)
+    thickness = spec.head_height
     heads = origin + grid @ frame[:, :2].T + (thickness - drop)[:, None] * frame[:, 2]
-    axes = np.array([_hole_axis(frame, uv, dome_radius) for uv in grid])
-    tilted = [axes]
-    for direction in (frame[:, 0], -frame[:, 0], frame[:, 1], -frame[:, 1]):
-        turned = axes + np.tan(np.radians(10.0)) * direction
-        tilted.append(turned / np.linalg.norm(turned, axis=1, keepdims=True))
+    # Every hole's axis is the plate's normal: the same cone of directions at each point,
+    # those the screw set will try.
+    cone = cone_directions(-frame[:, 2], CONE_DEG, CONE_RINGS, 12, frame[:, 0])
     meshes = {b: construct.mesh(b) for b in FOUR_CORNERS}
-    starts = np.tile(heads, (len(tilted), 1))
-    paths = bone_paths(meshes, starts, np.vstack(tilted))
-    reach = np.zeros((len(FOUR_CORNERS), len(tilted) * len(grid)))
+    paths = bone_paths(meshes, np.repeat(heads, len(cone), axis=0), np.tile(cone, (len(grid), 1)))
+    lengths = np.asarray(spec.lengths)
+    reach = np.zeros((len(FOUR_CORNERS), len(paths)))
     for ray, path in enumerate(paths):
         # The bone a screw starts in (within the plate and 1 mm of reamed bone) holds it.
         if path and path[0].enter <= thickness + 1.0:
-            reach[FOUR_CORNERS.index(path[0].bone), ray] = path[0].exit
-    return reach.reshape(len(FOUR_CORNERS), len(tilted), len(grid)).max(axis=1)
+            fitting = lengths[lengths <= path[0].exit - spec.margin + 1e-9]
+            if len(fitting):
+                held = fitting[-1] - max(path[0].enter, thickness)
+                reach[FOUR_CORNERS.index(path[0].bone), ray] = max(held, 0.0)
+    return reach.reshape(len(FOUR_CORNERS), len(grid), len(cone)).max(axis=2)
 
 
 def _patterns(seat: HeightMap, centre: np.ndarray) -> list[tuple[str, ...]]:
@@ -277,7 +291,7 @@ def _patterns(seat: HeightMap, centre: np.ndarray) -> list[tuple[str, ...]]:
     return sorted(patterns)
 
 
-def best_layout(
+def best_layouts(
     grid: np.ndarray,
     reach: np.ndarray,
     patterns: list[tuple[str, ...]],
@@ -285,27 +299,42 @@ def best_layout(
     shifts: np.ndarray,
     turns: np.ndarray,
     needed: float,
-    lifts: np.ndarray | None = None,
-) -> tuple[int, float, tuple[str, ...], float]:
-    """Return (index of the shift, turn (radians), bone of each hole, score) of the layout
-    whose screws reach deepest into their own bones: every `shifts` (s, 2) of the centre
-    (each raising the plate by `lifts` (s,) mm, and its screws' reach with it), `turns`
-    (t,) of the plate and cyclic assignment in `patterns`, at once. The score counts first
-    the screws that reach `needed` mm (the shortest stock screw and its margin), then the
-    depth they reach (up to 15 mm each)."""
+    lifts: np.ndarray,
+    count: int,
+) -> list[tuple[int, float, tuple[str, ...], np.ndarray]]:
+    """Return the `count` best layouts, best first, as (index of the shift, turn (radians),
+    bone of each hole, the shaft in bone (mm) each hole's screw could reach): every
+    `shifts` (s, 2) of the centre (each raising the plate by `lifts` (s,) mm, and its
+    screws' reach with it), `turns` (t,) of the plate and assignment in `patterns`, at
+    once, scored by the screws' `reach` (`screw_reach` on `grid`): first the screws that
+    reach `needed` mm of shaft in bone, then the shaft in bone they reach (up to 15 mm
+    each). A layout of the same assignment as a better one differs from it by at least a
+    millimetre of shift or `CANDIDATE_TURN_DEG` of turn."""
     c, s = np.cos(turns), np.sin(turns)
     turned = np.einsum("kj,tij->tki", holes, np.stack([[c, -s], [s, c]]).transpose(2, 0, 1))
     positions = shifts[:, None, None, :] + turned[None]  # (shift, turn, hole, 2)
     distance, nearest = cKDTree(grid).query(positions.reshape(-1, 2))
     depth = reach[:, nearest].reshape(len(FOUR_CORNERS), *positions.shape[:3])
     depth = np.where(distance.reshape(positions.shape[:3]) <= MAP_SPACING_MM, depth, 0.0)
-    if lifts is not None:
-        depth = np.where(depth > 0.0, depth + lifts[None, :, None, None], 0.0)
+    depth = np.where(depth > 0.0, depth + lifts[None, :, None, None], 0.0)
     index = np.array([[FOUR_CORNERS.index(b) for b in p] for p in patterns])  # (p, hole)
     held = depth[index, :, :, np.arange(HOLES)[None, :]]  # (p, hole, shift, turn)
     score = 100.0 * (held >= needed).sum(axis=1) + np.minimum(held, 15.0).sum(axis=1)
-    p, i, j = np.unravel_index(int(np.argmax(score)), score.shape)
-    return int(i), float(turns[j]), patterns[p], float(score[p, i, j])
+    chosen: list[tuple[int, int, int]] = []
+    apart = np.radians(CANDIDATE_TURN_DEG)
+    for flat in np.argsort(-score, axis=None, kind="stable"):
+        p, i, j = (int(k) for k in np.unravel_index(flat, score.shape))
+        if any(
+            p == q
+            and np.linalg.norm(shifts[i] - shifts[a]) < 1.0
+            and abs(turns[j] - turns[b]) < apart
+            for q, a, b in chosen
+        ):
+            continue
+        chosen.append((p, i, j))
+        if len(chosen) == count:
+            break
+    return [(i, float(turns[j]), patterns[p], held[p, :, i, j]) for p, i, j in chosen]
 
 
 def _screw_names(bones: tuple[str, ...]) -> list[str]:
@@ -324,18 +353,42 @@ def _on_surface(construct, frame: np.ndarray, origin: np.ndarray, uv: np.ndarray
     return surface.origin + height * frame[:, 2]
 
 
-def _layout(construct, origin, frame, shape, thickness, margin, holes, shifts, turns, lifts=None):
-    """Return `best_layout` for a plate at (origin, frame) of `shape`."""
+def _layouts(construct, origin, frame, shape, spec, shifts, lifts, count):
+    """Return `best_layouts` for a plate at (origin, frame) of `shape`, moved by `shifts`
+    and turned by 1 deg steps."""
     diameter, window, dome = shape
     pitch = _pitch_radius(diameter, window)
     reach_out = pitch + float(np.abs(shifts).max()) + MAP_SPACING_MM
     grid = square_grid(reach_out, MAP_SPACING_MM)
     grid = grid[np.abs(np.linalg.norm(grid, axis=1) - pitch) <= reach_out - pitch]
-    reach = screw_reach(construct, origin, frame, grid, dome, thickness)
+    reach = screw_reach(construct, origin, frame, grid, dome, spec)
     seat = _dorsal_map(construct, origin - 2.5 * frame[:, 2], frame, reach_out + 4.0, reach=0.0)
-    needed = screw_spec(thickness, margin).lengths[0] + margin
     patterns = _patterns(seat, np.zeros(2))
-    return best_layout(grid, reach, patterns, holes, shifts, turns, needed, lifts)
+    # Turning the ring by a hole's pitch gives the same holes: the patterns assign them.
+    turns = np.radians(np.arange(0.0, 360.0 / HOLES, 1.0))
+    holes = hole_positions(diameter, window)
+    return best_layouts(
+        grid, reach, patterns, holes, shifts, turns, spec.min_shaft_in_bone, lifts, count
+    )
+
+
+def _holes(placement: Placement, shape: tuple[float, float, float], thickness: float):
+    """Return the plate's holes where it is placed; each hole's bone is the one its screw
+    is named after (the placement's layout)."""
+    diameter, window, dome = shape
+    origin, frame = placement.origin, placement.frame
+    holes_uv = hole_positions(diameter, window)
+    drop = dome_drop(np.linalg.norm(holes_uv, axis=1), dome)
+    return [
+        Hole(
+            name=name,
+            head=origin + frame[:, :2] @ uv + (thickness - d) * frame[:, 2],
+            axis=-frame[:, 2],
+            cone_deg=CONE_DEG,
+            holds=(name.rsplit("-", 1)[0],),
+        )
+        for name, uv, d in zip(placement.screws, holes_uv, drop, strict=True)
+    ]
 
 
 def place(
@@ -356,28 +409,51 @@ def place(
     above = centroids.mean(axis=0) + 25.0 * construct.frame.dorsal
     wide = _dorsal_map(construct, above, upright, 2.0 * half)
     point = _on_surface(construct, upright, above, four_corner_point(wide))
-    holes = hole_positions(diameter, window)
     shape = (diameter, window, dome_radius)
-    layout = (thickness, screw_margin, holes)
+    spec = screw_spec(thickness, screw_margin)
     frame, origin = _sunk(construct, point, shape, thickness, flush_tolerance)
     ticks = np.arange(-SHIFT_MM, SHIFT_MM + 1e-9, MAP_SPACING_MM)
     shifts = np.array(list(itertools.product(ticks, ticks)))
     shifts = shifts[np.linalg.norm(shifts, axis=1) <= SHIFT_MM + 1e-9]
     lifts = flush_lifts(construct, origin, frame, shape, shifts)
-    turns = np.radians(np.arange(0.0, 360.0, 2.0))
-    best, _, _, _ = _layout(construct, origin, frame, shape, *layout, shifts, turns, lifts)
-    # Move the plate in its own plane, keeping its tilt, and sink it flush there.
-    origin = origin + frame[:, :2] @ shifts[best] + lifts[best] * frame[:, 2]
-    fine = np.radians(np.arange(0.0, 360.0, 1.0))
-    _, turn, bones, _ = _layout(construct, origin, frame, shape, *layout, np.zeros((1, 2)), fine)
-    e1 = np.cos(turn) * frame[:, 0] + np.sin(turn) * frame[:, 1]
-    frame = frame_from_normal(frame[:, 2], e1)
-    origin = _flush(construct, origin, frame, shape, thickness, flush_tolerance)
-    return Placement(
-        origin=origin,
-        frame=frame,
-        screws={name: ScrewChoice() for name in _screw_names(bones)},
-    )
+    layouts = _layouts(construct, origin, frame, shape, spec, shifts, lifts, CANDIDATES)
+    block, joints = fixation(construct, FOUR_CORNERS)
+    placements = []
+    for index, turn, bones, reach in layouts:
+        # Move the plate in its own plane, keeping its tilt, turn it and sink it flush.
+        moved = origin + frame[:, :2] @ shifts[index] + lifts[index] * frame[:, 2]
+        e1 = np.cos(turn) * frame[:, 0] + np.sin(turn) * frame[:, 1]
+        turned = frame_from_normal(frame[:, 2], e1)
+        moved = _flush(construct, moved, turned, shape, thickness, flush_tolerance)
+        candidate = Placement(
+            origin=moved,
+            frame=turned,
+            screws={name: ScrewChoice() for name in _screw_names(bones)},
+        )
+        # The screws least likely to hold first: a layout where one cannot is left at once.
+        holes = [_holes(candidate, shape, thickness)[k] for k in np.argsort(reach)]
+        fit = (construct.bones, holes, candidate, spec, HEAD_DIAMETER, block, joints)
+        if choose_screw_set(*fit, only_holding=True) is not None:
+            return candidate
+        placements.append((candidate, fit))
+    # No layout holds every screw: of the first few where every screw has somewhere to
+    # go, the one whose screws hold best (the checks will say which do not).
+    best: list[tuple[tuple[int, float], Placement]] = []
+    for candidate, fit in placements:
+        try:
+            chosen = choose_screw_set(*fit)
+        except SurgeryError:
+            continue
+        assert chosen is not None
+        best.append(((chosen.holding, chosen.in_bone), candidate))
+        if len(best) == FALLBACK_CANDIDATES:
+            break
+    if not best:
+        raise SurgeryError(
+            f"{NAME}: in none of the {len(layouts)} best layouts can every screw be aimed "
+            "into its bone"
+        )
+    return max(best, key=lambda ranked: ranked[0])[1]
 
 
 def build(
@@ -392,39 +468,17 @@ def build(
     ream_clearance: float,
 ) -> Implant:
     """Return the plate at `placement` with its seven screws and the dorsal reamer; each
-    hole's bone is the one the layout puts it over."""
+    hole's bone is the one its screw is named after."""
     construct.require(FOUR_CORNERS, "the dorsal spider plate")
     origin, frame = placement.origin, placement.frame
-    holes_uv = hole_positions(diameter, window)
     shape = (diameter, window, dome_radius)
-    _, _, bones, _ = _layout(
-        construct,
-        origin,
-        frame,
-        shape,
-        thickness,
-        screw_margin,
-        holes_uv,
-        np.zeros((1, 2)),
-        np.zeros(1),
-    )
-    drop = dome_drop(np.linalg.norm(holes_uv, axis=1), dome_radius)
-    holes = [
-        Hole(
-            name=name,
-            head=origin + frame[:, :2] @ uv + (thickness - d) * frame[:, 2],
-            axis=_hole_axis(frame, uv, dome_radius),
-            cone_deg=CONE_DEG,
-            holds=(bone,),
-        )
-        for name, bone, uv, d in zip(_screw_names(bones), bones, holes_uv, drop, strict=True)
-    ]
+    holes = _holes(placement, shape, thickness)
     spec = screw_spec(thickness, screw_margin)
-    block = tuple(dict.fromkeys(b for bone in FOUR_CORNERS for b in construct.fused_with(bone)))
-    joints = [layer.mesh for layer in construct.moving_cartilage()]
+    block, joints = fixation(construct, FOUR_CORNERS)
     screws, final = fit_screws(
         construct.bones, holes, placement, spec, HEAD_DIAMETER, block, joints
     )
+    holes_uv = hole_positions(diameter, window)
     outline = circle(0.5 * diameter - 1.0)
     for uv in holes_uv:
         outline = outline + circle(0.5 * diameter - _pitch_radius(diameter, window), tuple(uv))
