@@ -43,7 +43,7 @@ import trimesh
 from scipy.spatial import cKDTree
 
 from vsurgery.errors import InputError
-from vsurgery.geometry.collision import Collider, closest_points, intersects, signed_distance
+from vsurgery.geometry.collision import closest_points, signed_distance
 from vsurgery.geometry.patches import (
     Cut,
     cut_below,
@@ -293,39 +293,50 @@ def _kept_apart(a: CartilageLayer, b: CartilageLayer) -> list[CartilageLayer]:
     """Return the two layers of a joint thinned where either's top comes within half of
     `LAYER_CLEARANCE_MM` of the other: half the gap on each side keeps them apart where
     the two surfaces are parallel, but not everywhere the joint space narrows obliquely
-    (each side measures its gap to the other bone, not to the other layer)."""
+    (each side measures its gap to the other bone, not to the other layer). A round thins
+    both; they are apart when a round changes neither."""
     for _ in range(MAX_PARTING_ROUNDS):
-        if not intersects(Collider(a.mesh), Collider(b.mesh)):
+        thinner_a, thinner_b = _thinned_off(a, b), _thinned_off(b, a)
+        if thinner_a is a and thinner_b is b:
             break
-        a, b = _thinned_off(a, b), _thinned_off(b, a)
+        a, b = thinner_a, thinner_b
     return [a, b]
 
 
 def _thinned_off(layer: CartilageLayer, other: CartilageLayer) -> CartilageLayer:
-    """Return `layer` thinner where its top comes within half of `LAYER_CLEARANCE_MM` of
-    `other`: at its vertices and at points inside its top's faces (`_FACE_SAMPLES`: a
-    flat triangle between vertices clear of a curved surface can still cut it), by the
-    shortfall, no thinner than a micron."""
+    """Return `layer` thinner where its prisms reach within half of `LAYER_CLEARANCE_MM`
+    of `other`: measured along the extrusion directions from its base (a ray from each
+    vertex, and from points inside each face, `_FACE_SAMPLES`: a flat top between
+    corners clear of a curved surface can still cut it), by the shortfall, no thinner
+    than a micron."""
     faces = np.asarray(layer.base.faces)
-    top = layer.top
-    depth = signed_distance(other.mesh, top)
-    shortfall = np.maximum(0.5 * LAYER_CLEARANCE_MM + depth, 0.0)
-    # Only faces with a corner near the other layer can have a point inside it: a face
-    # sags from its corners by a few microns, its neighbour's by as much.
-    near = faces[(depth[faces] > -(0.5 * LAYER_CLEARANCE_MM + 0.1)).any(axis=1)]
-    inner = np.einsum("sk,mkj->smj", _FACE_SAMPLES, top[near]).reshape(-1, 3)
-    short = np.maximum(0.5 * LAYER_CLEARANCE_MM + signed_distance(other.mesh, inner), 0.0)
-    per_face = short.reshape(len(_FACE_SAMPLES), len(near)).max(axis=0, initial=0.0)
-    np.maximum.at(shortfall, near.ravel(), np.repeat(per_face, 3))
-    if not shortfall.any():
+    base, directions = np.asarray(layer.base.vertices), layer.directions
+    corners = np.einsum("sk,mkj->smj", _FACE_SAMPLES, base[faces]).reshape(-1, 3)
+    aims = np.einsum("sk,mkj->smj", _FACE_SAMPLES, directions[faces]).reshape(-1, 3)
+    heights = np.einsum("sk,mk->sm", _FACE_SAMPLES, layer.thickness[faces]).ravel()
+    starts = np.vstack([base, corners])
+    aims = np.vstack([directions, aims / np.linalg.norm(aims, axis=1, keepdims=True)])
+    room = _room(other.mesh, starts, aims)
+    short = np.maximum(np.r_[layer.thickness, heights] - (room - 0.5 * LAYER_CLEARANCE_MM), 0.0)
+    if not short.any():
         return layer
+    shortfall = short[: len(base)].copy()
+    per_face = short[len(base) :].reshape(len(_FACE_SAMPLES), len(faces)).max(axis=0)
+    np.maximum.at(shortfall, faces.ravel(), np.repeat(per_face, 3))
     thickness = np.maximum(layer.thickness - shortfall, 1e-3)
-    base = np.asarray(layer.base.vertices)
     return replace(
-        layer,
-        mesh=extrude_shell(base, faces, layer.directions, thickness),
-        thickness=thickness,
+        layer, mesh=extrude_shell(base, faces, directions, thickness), thickness=thickness
     )
+
+
+def _room(solid: trimesh.Trimesh, starts: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """Return how far (mm) each ray from `starts` (n, 3) along unit `directions` runs
+    before it meets `solid`, inf where it misses (Embree's first hits)."""
+    room = np.full(len(starts), np.inf)
+    points, rays, _ = solid.ray.intersects_location(starts, directions, multiple_hits=False)
+    if len(rays):
+        room[rays] = np.einsum("ij,ij->i", points - starts[rays], directions[rays])
+    return room
 
 
 def _layer(bone_mesh, bone_normals, surface, joint, spec: CartilageSpec) -> CartilageLayer | None:
