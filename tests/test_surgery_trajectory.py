@@ -12,6 +12,7 @@ from vsurgery.surgery.trajectory import (
     ScrewSpec,
     auto_length,
     bone_paths,
+    first_crossings,
     purchase,
     screw_options,
     segment_distances,
@@ -37,6 +38,19 @@ def test_bone_paths_are_the_exact_stretches_inside_each_surface():
 def test_a_trajectory_that_starts_inside_a_bone_enters_it_at_zero():
     [path] = bone_paths(two_blocks(), np.array([[1.0, 1.0, -4.0]]), np.array([[0, 0, -1.0]]))
     assert path[0] == Crossing("lunate", 0.0, 6.0)
+
+
+def test_first_crossings_are_the_first_stretch_of_each_path():
+    blocks = two_blocks()
+    starts = np.array([[0.0, 0.0, 2.0], [1.0, 1.0, -4.0], [0.0, 0.0, -10.5], [30.0, 0, 0]])
+    axes = np.tile([0.0, 0.0, -1.0], (4, 1))
+    bone, enter, leave = first_crossings(blocks, starts, axes)
+    # Above the lunate; inside it; in the 1 mm gap between the two; beside both.
+    np.testing.assert_array_equal(bone, [0, 0, 1, -1])
+    np.testing.assert_allclose(enter[:3], [2.0, 0.0, 0.5])
+    np.testing.assert_allclose(leave[:3], [12.0, 6.0, 12.5])
+    for k, path in enumerate(bone_paths(blocks, starts, axes)[:3]):
+        assert (path[0].enter, path[0].exit) == pytest.approx((enter[k], leave[k]))
 
 
 def test_purchase_needs_the_held_bones_in_order_across_a_short_gap():

@@ -59,7 +59,7 @@ from vsurgery.geometry.transforms import cone_directions, frame_from_normal
 from vsurgery.surgery.heightmap import FLUSH_CLOSING_MM, HeightMap, height_map, square_grid
 from vsurgery.surgery.implant import Implant, Placement, Reamer, ScrewChoice
 from vsurgery.surgery.screw_set import CONE_RINGS, Hole, choose_screw_set, fit_screws
-from vsurgery.surgery.trajectory import ScrewSpec, bone_paths
+from vsurgery.surgery.trajectory import ScrewSpec, first_crossings
 from vsurgery_fca_plates.screws import (
     CONE_DEG,
     HEAD_DIAMETER,
@@ -260,16 +260,19 @@ def screw_reach(
     # those the screw set will try.
     cone = cone_directions(-frame[:, 2], CONE_DEG, CONE_RINGS, 12, frame[:, 0])
     meshes = {b: construct.mesh(b) for b in FOUR_CORNERS}
-    paths = bone_paths(meshes, np.repeat(heads, len(cone), axis=0), np.tile(cone, (len(grid), 1)))
+    bone, enter, leave = first_crossings(
+        meshes, np.repeat(heads, len(cone), axis=0), np.tile(cone, (len(grid), 1))
+    )
+    # The bone a screw starts in (within the plate and 1 mm of reamed bone) holds it, at
+    # the longest stock length short of where it leaves.
     lengths = np.asarray(spec.lengths)
-    reach = np.zeros((len(FOUR_CORNERS), len(paths)))
-    for ray, path in enumerate(paths):
-        # The bone a screw starts in (within the plate and 1 mm of reamed bone) holds it.
-        if path and path[0].enter <= thickness + 1.0:
-            fitting = lengths[lengths <= path[0].exit - spec.margin + 1e-9]
-            if len(fitting):
-                held = fitting[-1] - max(path[0].enter, thickness)
-                reach[FOUR_CORNERS.index(path[0].bone), ray] = max(held, 0.0)
+    fitting = np.searchsorted(lengths, leave - spec.margin + 1e-9, side="right") - 1
+    started = (bone >= 0) & (enter <= thickness + 1.0) & (fitting >= 0)
+    held = np.where(started, lengths[np.maximum(fitting, 0)] - np.maximum(enter, thickness), 0.0)
+    reach = np.zeros((len(FOUR_CORNERS), len(bone)))
+    reach[np.maximum(bone, 0), np.arange(len(bone))] = np.where(
+        started, np.maximum(held, 0.0), 0.0
+    )
     return reach.reshape(len(FOUR_CORNERS), len(grid), len(cone)).max(axis=2)
 
 
