@@ -19,8 +19,10 @@ Thickness (`CartilageSpec`):
   (below) where the joint space allows two layers of them, otherwise half the local space
   less `LAYER_CLEARANCE_MM`, so that the two layers across a joint never meet; where even
   `minimum` does not fit (the bones all but touch), the layer is cut away along a smooth
-  line, as the reamers cut it. Each layer records where it was thinned and what was cut
-  (`CartilageLayer.thinned_fraction`, `trimmed_area`);
+  line, as the reamers cut it. Where the space narrows obliquely, half the gap each side
+  is not enough: the two layers are then thinned apart along their prisms, locally below
+  `minimum` (to 0.14 mm on the shipped wrist). Each layer records where it was thinned
+  and what was cut (`CartilageLayer.thinned_fraction`, `trimmed_area`);
 - ``fixed``: the study's mean values everywhere, 0.8 mm at the radiocarpal (and
   ulnocarpal) joints and 0.7 mm elsewhere (Faudot et al.);
 - ``gap-adaptive``: each side takes half the local gap (the joint space is shared between
@@ -85,7 +87,7 @@ class CartilageSpec:
 
     `mode` is ``gap-limited`` (the study's thickness, `radiocarpal` mm at joints with the
     radius or ulna and `intercarpal` mm elsewhere, limited to half the local gap less
-    `LAYER_CLEARANCE_MM`; no layer thinner than `minimum`), ``fixed`` (the study's
+    `LAYER_CLEARANCE_MM`; bare bone where that is under `minimum`), ``fixed`` (the study's
     thickness everywhere) or ``gap-adaptive`` (half the local gap, clipped to [`minimum`,
     `maximum`]). `kinds` lists the joint kinds that get cartilage.
     """

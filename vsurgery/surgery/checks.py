@@ -572,6 +572,7 @@ def cartilage_checks(construct: Construct, s: CheckSettings) -> list[Check]:
     fitted = [layer for layer in layers if layer.thinned_fraction > 0.0 or layer.trimmed_area]
     if fitted:
         most = max(fitted, key=lambda layer: layer.thinned_fraction)
+        bare = sorted({layer.joint for layer in fitted if layer.trimmed_area > 0.0})
         trimmed = sum(layer.trimmed_area for layer in fitted)
         rows.append(
             Check(
@@ -583,10 +584,15 @@ def cartilage_checks(construct: Construct, s: CheckSettings) -> list[Check]:
                 "-",
                 INFO,
                 "thinner than the study's thickness over that share of the layer, where the "
-                f"joint space is narrower than two layers (down to "
-                f"{min(float(layer.thickness.min()) for layer in fitted):.2f} mm); "
-                f"{trimmed:.1f} mm^2 of joint surface left bare where the bones all but touch"
-                f" ({', '.join(sorted({layer.joint for layer in fitted}))})",
+                "joint space is narrower than two layers (down to "
+                f"{min(float(layer.thickness.min()) for layer in fitted):.2f} mm), at "
+                f"{', '.join(sorted({layer.joint for layer in fitted}))}"
+                + (
+                    f"; {trimmed:.1f} mm^2 left bare where the bones all but touch, at "
+                    f"{', '.join(bare)}"
+                    if bare
+                    else ""
+                ),
             )
         )
     return rows
