@@ -74,20 +74,9 @@ class ScrewSet:
         return sum(aim.holds for aim in self.aims)
 
     @property
-    def all_hold(self) -> bool:
-        """Whether every screw holds."""
-        return self.holding == len(self.aims)
-
-    @property
     def in_bone(self) -> float:
         """The shaft in bone of all the screws together, mm."""
         return float(sum(aim.in_bone for aim in self.aims))
-
-    @property
-    def weakest(self) -> tuple[str, float]:
-        """The hole whose screw has the least shaft in bone, and that length (mm)."""
-        i = int(np.argmin([aim.in_bone for aim in self.aims]))
-        return self.holes[i].name, self.aims[i].in_bone
 
 
 def hole_options(
