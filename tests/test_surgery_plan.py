@@ -31,6 +31,14 @@ def test_the_dorsal_construct_is_the_studys(fca_constructs, surgeon_accepts, sha
     assert rows["plate protrusion"].value <= 0.3  # flush: reamed into the dorsal surface
     assert all(s.angulation_deg <= 15.0 + 1e-9 for s in plate.screws)
     assert set(construct.fused_with("lunate")) == set(FOUR)
+    # Turned to neutral, the lunate had its joints' cartilage fitted again (the scaphoid's
+    # is gone with it): the radiolunate layers would otherwise cross.
+    assert construct.history[1].details["cartilage_refitted"] == [
+        "lunate-capitate",
+        "lunate-triquetrum",
+        "radius-lunate",
+        "ulna-lunate",
+    ]
     # 8 to 10 mm screws, all aimed out of the cone's centre toward deeper bone (they were
     # 6 to 11 mm, three with 3.6 to 5.9 mm of bone, aimed each for itself at the dome's
     # converging axes): 6.5 to 8.5 mm of shaft in bone each.

@@ -445,7 +445,13 @@ def refitted(
         )
     if spec.mode == GAP_LIMITED:
         _part_joints(out, moved)
-    joints = sorted({layer.joint for layer in layers if moved in (layer.bone, layer.facing)})
+    joints = sorted(
+        {
+            layer.joint
+            for layer in layers
+            if moved in (layer.bone, layer.facing) and layer.facing in bones
+        }
+    )
     return tuple(layer for layer in out if layer is not None), joints
 
 
