@@ -10,10 +10,11 @@ from vsurgery.errors import SurgeryError
 from vsurgery.surgery.trajectory import (
     Crossing,
     ScrewSpec,
-    aim_screw,
     auto_length,
     bone_paths,
+    first_crossings,
     purchase,
+    screw_options,
     segment_distances,
     shaft_purchases,
 )
@@ -37,6 +38,19 @@ def test_bone_paths_are_the_exact_stretches_inside_each_surface():
 def test_a_trajectory_that_starts_inside_a_bone_enters_it_at_zero():
     [path] = bone_paths(two_blocks(), np.array([[1.0, 1.0, -4.0]]), np.array([[0, 0, -1.0]]))
     assert path[0] == Crossing("lunate", 0.0, 6.0)
+
+
+def test_first_crossings_are_the_first_stretch_of_each_path():
+    blocks = two_blocks()
+    starts = np.array([[0.0, 0.0, 2.0], [1.0, 1.0, -4.0], [0.0, 0.0, -10.5], [30.0, 0, 0]])
+    axes = np.tile([0.0, 0.0, -1.0], (4, 1))
+    bone, enter, leave = first_crossings(blocks, starts, axes)
+    # Above the lunate; inside it; in the 1 mm gap between the two; beside both.
+    np.testing.assert_array_equal(bone, [0, 0, 1, -1])
+    np.testing.assert_allclose(enter[:3], [2.0, 0.0, 0.5])
+    np.testing.assert_allclose(leave[:3], [12.0, 6.0, 12.5])
+    for k, path in enumerate(bone_paths(blocks, starts, axes)[:3]):
+        assert (path[0].enter, path[0].exit) == pytest.approx((enter[k], leave[k]))
 
 
 def test_purchase_needs_the_held_bones_in_order_across_a_short_gap():
@@ -84,10 +98,16 @@ def test_aiming_prefers_the_direction_with_the_longest_purchase():
     head = np.array([8.0, 0.0, 1.5])  # 2 mm from the blocks' +x side
     directions = np.array([[0.0, 0.0, -1.0], [-0.25, 0.0, -0.97], [0.25, 0.0, -0.97]])
     directions /= np.linalg.norm(directions, axis=1, keepdims=True)
-    aim = aim_screw(blocks, head, directions, ("lunate", "triquetrum"), SPEC)
+    options = screw_options(blocks, head, directions, ("lunate", "triquetrum"), SPEC)
     # Leaning toward +x leaves the blocks through their side; toward -x stays longest.
+    aim = options[0]
     np.testing.assert_allclose(aim.axis, directions[1])
     assert aim.length == auto_length(aim.purchase.far_cortex, 1.0, SPEC.lengths)
+    # At 14.5 deg from -z (cos 0.9684) the head, 1.5 mm above the lunate, enters it at
+    # 1.55 mm and leaves at 11.88; the triquetrum runs from 12.91 to its far cortex at
+    # 25.30 mm: a 24 mm screw, whose shaft (from 1.5 mm) has 10.33 + 11.09 mm in bone.
+    assert aim.length == 24.0 and aim.holds
+    assert aim.in_bone == pytest.approx((11.5 - 1.5 + 24.0 * 0.96836 - 12.5) / 0.96836, abs=1e-3)
 
 
 def test_aiming_keeps_the_shaft_out_of_a_joint_that_keeps_moving():
@@ -100,8 +120,9 @@ def test_aiming_keeps_the_shaft_out_of_a_joint_that_keeps_moving():
     # 1.0 mm from its face and so enters it; leaning 11 deg away, the shaft clears it.
     layer = trimesh.creation.box(extents=[0.5, 4.0, 4.0]).apply_translation([1.25, 0, -18])
     held = ("lunate", "triquetrum")
-    assert np.allclose(aim_screw(blocks, head, directions, held, SPEC).axis, straight)
-    aim = aim_screw(blocks, head, directions, held, SPEC, keep_clear=[layer])
+    assert np.allclose(screw_options(blocks, head, directions, held, SPEC)[0].axis, straight)
+    options = screw_options(blocks, head, directions, held, SPEC, keep_clear=[layer])
+    [aim] = options
     np.testing.assert_allclose(aim.axis, leaning)
     with pytest.raises(SurgeryError, match="into a joint that keeps moving"):
-        aim_screw(blocks, head, directions[:1], held, SPEC, keep_clear=[layer])
+        screw_options(blocks, head, directions[:1], held, SPEC, keep_clear=[layer])

@@ -88,6 +88,26 @@ def intersects(
     )
 
 
+def cylinder_intersects(
+    start: np.ndarray, end: np.ndarray, radius: float, targets: list[Collider]
+) -> bool:
+    """Return whether the solid cylinder of `radius` mm about the segment from `start` to
+    `end` (3,) mm (a screw's shaft) touches any of the `targets` (an exact FCL cylinder,
+    no tessellation)."""
+    start, end = np.asarray(start, dtype=np.float64), np.asarray(end, dtype=np.float64)
+    length = float(np.linalg.norm(end - start))
+    z = (end - start) / length
+    x = np.cross(z, np.eye(3)[int(np.argmin(np.abs(z)))])
+    x /= np.linalg.norm(x)
+    pose = fcl.Transform(np.column_stack([x, np.cross(z, x), z]), 0.5 * (start + end))
+    shaft = fcl.CollisionObject(fcl.Cylinder(radius, length), pose)
+    request = fcl.CollisionRequest(num_max_contacts=1, enable_contact=False)
+    return any(
+        fcl.collide(shaft, target.placed(), request, fcl.CollisionResult()) > 0
+        for target in targets
+    )
+
+
 def proximity(
     a: Collider,
     b: Collider,
@@ -227,16 +247,25 @@ def closest_points(
     return ClosestPoints(nearest, distance, triangle)
 
 
-def signed_distance(surface: trimesh.Trimesh, points: np.ndarray) -> np.ndarray:
+def signed_distance(
+    surface: trimesh.Trimesh, points: np.ndarray, max_distance: float = np.inf
+) -> np.ndarray:
     """Return the signed distance of `points` (n, 3) mm to a closed surface, (n,) mm:
-    positive inside, negative outside.
+    positive inside, negative outside; NaN for points farther than `max_distance` mm from
+    it (inside or out: they are not measured, which is what makes a limit cheaper).
 
     The nearest point comes from `closest_points`, its sign from the angle-weighted pseudo-
     normal of the face, edge or vertex it lies on, which is exact for a closed manifold
     (Baerentzen and Aanaes, IEEE TVCG 11, 2005).
     """
     points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-    near = closest_points(surface, points)
+    near = closest_points(surface, points, max_distance)
+    found = near.triangle >= 0
+    if not found.all():
+        out = np.full(len(points), np.nan)
+        if found.any():
+            out[found] = signed_distance(surface, points[found])
+        return out
     faces = near.triangle
     with np.errstate(divide="ignore", invalid="ignore"):  # a sliver face has no weights
         weights = trimesh.triangles.points_to_barycentric(

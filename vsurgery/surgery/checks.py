@@ -31,6 +31,7 @@ from vsurgery.geometry.collision import (
     proximity,
 )
 from vsurgery.plugins.types import Parameter
+from vsurgery.surgery.cartilage import overlap_fractions
 from vsurgery.surgery.construct import Construct
 from vsurgery.surgery.heightmap import FLUSH_CLOSING_MM, height_map, square_grid
 from vsurgery.surgery.impingement import sweep_extension
@@ -145,6 +146,8 @@ class CheckSettings:
     standoff : the plate may stand this far off a bone it rests on before a warning.
     screw_clearance : screws closer than this draw a warning (touching ones fail).
     min_purchase : a screw with less of its shaft in bone draws a warning.
+    min_shaft_share : so does one with a smaller share of its shaft below the plate in
+        bone (a long screw through a gap under the plate).
     tip_margin : a tip closer than this to the far cortex draws a warning (past it fails).
     closing : the bone surface a plate's protrusion is measured against is closed by a
         disc of this radius (joint lines and the pit where bones meet filled in).
@@ -156,6 +159,7 @@ class CheckSettings:
     standoff: float = 1.0
     screw_clearance: float = 0.5
     min_purchase: float = 6.0
+    min_shaft_share: float = 0.6
     tip_margin: float = 0.5
     closing: float = FLUSH_CLOSING_MM
     cartilage_overlap: float = 0.05
@@ -192,6 +196,7 @@ class CheckSettings:
 #: into negative extension would check nothing, and one of step 0 would never end.
 LIMITS: dict[str, tuple[str, float, float | None]] = {
     "cartilage_overlap": ("-", 0.0, 1.0),
+    "min_shaft_share": ("-", 0.0, 1.0),
     "impingement_max_deg": ("deg", 0.0, 90.0),
     "impingement_step_deg": ("deg", 0.01, 10.0),
 }
@@ -406,6 +411,18 @@ def screw_checks(construct: Construct, implant: Implant, s: CheckSettings) -> li
                 "length of the shaft in bone",
             )
         )
+        share = inside / (screw.length - screw.head_height)
+        rows.append(
+            Check(
+                "screw shaft in bone",
+                subject,
+                100.0 * share,
+                "%",
+                f">= {100 * s.min_shaft_share:g}",
+                WARN if share < s.min_shaft_share - 1e-9 else PASS,
+                "share of the shaft below the plate that lies in bone (the rest is in a gap)",
+            )
+        )
         got = purchase(path, screw.holds, max_gap=np.inf)
         to_cortex = got.far_cortex - screw.length if got.valid else float("nan")
         status = (
@@ -541,8 +558,10 @@ def impingement_checks(construct: Construct, s: CheckSettings) -> list[Check]:
 
 
 def cartilage_checks(construct: Construct, s: CheckSettings) -> list[Check]:
-    """Return warnings for cartilage left between fused bones and for layers that overlap
-    the facing layer over more than `s.cartilage_overlap` of their area."""
+    """Return warnings for cartilage left between fused bones and for layers that reach
+    into what faces them (the facing layer or bone) over more than `s.cartilage_overlap`
+    of their area, measured on the layers as they are; and, for information, where the
+    layers were fitted to a narrow joint space."""
     rows = []
     for layer in construct.cartilage:
         if layer.facing in construct.fused_with(layer.bone) and layer.facing != layer.bone:
@@ -557,31 +576,61 @@ def cartilage_checks(construct: Construct, s: CheckSettings) -> list[Check]:
                     "the bones are fused but this cartilage was not removed",
                 )
             )
-    overlapping = [
-        layer for layer in construct.cartilage if layer.overlap_fraction > s.cartilage_overlap
-    ]
+    layers = construct.cartilage
+    overlaps = overlap_fractions(layers, construct.bones)
+    overlapping = [(o, layer) for o, layer in zip(overlaps, layers, strict=True) if o > 0.0]
+    worst, joints = max(overlaps, default=0.0), sorted({layer.joint for _, layer in overlapping})
+    subject = "all joints"
     if overlapping:
-        worst = max(overlapping, key=lambda layer: layer.overlap_fraction)
-        joints = sorted({layer.joint for layer in overlapping})
+        _, layer = max(overlapping, key=lambda pair: pair[0])
+        subject = f"{len(joints)} joints, worst {layer.joint} ({layer.bone})"
+    rows.append(
+        Check(
+            "cartilage overlap",
+            subject,
+            100.0 * worst,
+            "%",
+            f"<= {100 * s.cartilage_overlap:g}",
+            WARN if worst > s.cartilage_overlap else PASS,
+            "the layers on both sides are together thicker than the joint space at "
+            f"{', '.join(joints)}; gap-limited cartilage fits them to it",
+        )
+    )
+    fitted = [layer for layer in layers if layer.thinned_fraction > 0.0 or layer.trimmed_area]
+    if fitted:
+        most = max(fitted, key=lambda layer: layer.thinned_fraction)
+        bare = sorted({layer.joint for layer in fitted if layer.trimmed_area > 0.0})
+        trimmed = sum(layer.trimmed_area for layer in fitted)
         rows.append(
             Check(
-                "cartilage overlap",
-                f"{len(joints)} joints, worst {worst.joint} ({worst.bone})",
-                100.0 * worst.overlap_fraction,
+                "cartilage fitted to the joint space",
+                f"{len({layer.joint for layer in fitted})} joints, most {most.joint} "
+                f"({most.bone})",
+                100.0 * most.thinned_fraction,
                 "%",
-                f"<= {100 * s.cartilage_overlap:g}",
-                WARN,
-                "the layers on both sides are together thicker than the joint space at "
-                f"{', '.join(joints)}; gap-adaptive cartilage reduces it",
+                "-",
+                INFO,
+                "thinner than the study's thickness over that share of the layer, where the "
+                "joint space is narrower than two layers (down to "
+                f"{min(float(layer.thickness.min()) for layer in fitted):.2f} mm), at "
+                f"{', '.join(sorted({layer.joint for layer in fitted}))}"
+                + (
+                    f"; {trimmed:.1f} mm^2 left bare where the bones all but touch, at "
+                    f"{', '.join(bare)}"
+                    if bare
+                    else ""
+                ),
             )
         )
     return rows
 
 
 def ligament_checks(construct: Construct) -> list[Check]:
-    """Return, for information, each ligament whose straight spring between its insertion
-    centres runs through bone (the FE model's springs are straight: it needs to know), and
-    whether its line of action over the bones still clears them."""
+    """Return, for each ligament whose straight spring between its insertion centres runs
+    through bone, a row for information (the FE model's springs are straight: it needs to
+    know, and follows the line of action's via points instead); a warning where the line
+    of action itself, insertion to via points to insertion, cuts a bone of the finished
+    construct (a bone moved or the wrapping failed: the springs would run through it)."""
     rows = []
     for lig in construct.ligaments:
         straight, path = lig.crossings(construct.bones)
@@ -594,8 +643,9 @@ def ligament_checks(construct: Construct) -> list[Check]:
             if straight
             else "a straight spring clears the bones"
         )
+        cuts = ", ".join(f"{bone} {mm:.1f} mm" for bone, mm in path.items())
         note += (
-            f"; its line of action also cuts {', '.join(path)}"
+            f"; its line of action also cuts {cuts}"
             if path
             else f"; its line of action wraps over the {', '.join(wraps)}"
             if wraps
@@ -605,10 +655,10 @@ def ligament_checks(construct: Construct) -> list[Check]:
             Check(
                 "ligament line of action",
                 f"{lig.abbreviation} ({lig.bones[0]}-{lig.bones[1]})",
-                float(sum(straight.values())),
+                float(sum(path.values()) if path else sum(straight.values())),
                 "mm",
                 "0 in bone",
-                INFO,
+                WARN if path else INFO,
                 note,
             )
         )
