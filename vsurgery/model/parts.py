@@ -122,6 +122,18 @@ class MeshJob:
     original: trimesh.Trimesh | None = None
     cortex: float = 0.0
 
+    def __reduce__(self):
+        # To a worker process as plain arrays: a surface carries caches (its boolean solid,
+        # ray and search trees) that do not pickle.
+        def arrays(mesh):
+            return None if mesh is None else (np.asarray(mesh.vertices), np.asarray(mesh.faces))
+
+        return (
+            _job,
+            (self.name, self.kind, arrays(self.surface), self.max_edge, self.envelope,
+             arrays(self.original), self.cortex),
+        )  # fmt: skip
+
     @property
     def key(self) -> str:
         """The content hash of everything the mesh depends on (its cache key)."""
@@ -165,6 +177,15 @@ class MeshJob:
         linear = TetMesh(stored["nodes"], stored["tets"].astype(np.int64), stored["region"])
         regions = ("cortical", "cancellous") if self.kind == "bone" else (self.kind,)
         return _part(self.name, self.kind, linear, regions)
+
+
+def _job(name, kind, surface, max_edge, envelope, original, cortex) -> MeshJob:
+    """Rebuild a `MeshJob` from `MeshJob.__reduce__`'s arrays."""
+
+    def mesh(arrays):
+        return None if arrays is None else trimesh.Trimesh(*arrays, process=False)
+
+    return MeshJob(name, kind, mesh(surface), max_edge, envelope, mesh(original), cortex)
 
 
 def mesh_bone(
