@@ -26,7 +26,7 @@ from vsurgery.fe.elements import ELEMENT_TYPES
 from vsurgery.fe.meshes import element_volumes
 from vsurgery.geometry.collision import closest_points
 from vsurgery.model.parts import MeshedPart
-from vsurgery.model.quality import element_jacobians
+from vsurgery.model.quality import DEGENERATE, element_jacobians
 from vsurgery.surgery.cartilage import CartilageLayer
 
 C3D15 = ELEMENT_TYPES["C3D15"]
@@ -200,8 +200,9 @@ def mesh_layer(
     through its thickness, or None if it covers no face.
 
     Where the bone's faces turn sharply within the layer (a ridge seen by a coarse mesh),
-    a wedge can fold (its Jacobian turning negative somewhere): the faces under folded
-    wedges are left out, in up to `FOLD_ROUNDS` rounds, and counted (`dropped_faces`).
+    a wedge can fold (its Jacobian turning negative somewhere), and where the layer thins
+    to nothing at one corner of a face it degenerates: the faces under such wedges are
+    left out, in up to `FOLD_ROUNDS` rounds, and counted (`dropped_faces`).
     """
     name = f"{layer.bone}-cartilage-{layer.facing}"
     if rows < 1:
@@ -213,7 +214,8 @@ def mesh_layer(
             return None
         nodes, elements, thickness, local = _wedges(bone, layer, faces, rows)
         det = element_jacobians(np.vstack([bone.nodes, nodes]), elements, "C3D15")
-        folded = (det <= 0.0).any(axis=1).reshape(rows, len(faces)).any(axis=0)
+        scaled = det.min(axis=1) / np.maximum(np.abs(det).max(axis=1), 1e-300)
+        folded = (scaled <= DEGENERATE).reshape(rows, len(faces)).any(axis=0)
         if not folded.any():
             break
         faces, dropped = faces[~folded], dropped + int(folded.sum())
