@@ -111,12 +111,21 @@ def closest_points(points: np.ndarray, tri: np.ndarray) -> tuple[np.ndarray, np.
     return np.einsum("mk,mki->mi", w, tri), w
 
 
+#: A slave point is beside the master (not in contact) when its offset from its closest
+#: master point leans further from the normal than this (tan 45 deg): at the master's rim.
+BESIDE = 1.0
+#: ... by more than this share of the search radius (two edges): a point on the surface,
+#: which an adjust or a closed contact puts there, is never beside it.
+RIM_TOLERANCE = 0.02
+
+
 def project(points: np.ndarray, x: np.ndarray, triangles: np.ndarray, radius: float):
     """Return, for each of `points` (m, 3), the closest triangle of `triangles` (t, 3) at
     node coordinates `x` (index (m,), -1 where none lies within `radius` mm of its
     centroid's neighbourhood), the barycentric weights (m, 3), the signed distance along
     the surface's normal there (m,), mm, and that unit normal (m, 3), outward by the
-    triangles' orientation and continuous from one triangle to the next."""
+    triangles' orientation and continuous from one triangle to the next. A point whose
+    closest master point lies off to its side (`BESIDE`) has none (-1)."""
     m = len(points)
     tri_x = x[triangles]
     tree = cKDTree(tri_x.mean(axis=1))
@@ -143,8 +152,14 @@ def project(points: np.ndarray, x: np.ndarray, triangles: np.ndarray, radius: fl
     np.add.at(at_nodes, triangles.ravel(), np.repeat(facet, 3, axis=0))
     normal = np.einsum("mk,mki->mi", weights, at_nodes[triangles[best]])
     normal /= np.maximum(np.linalg.norm(normal, axis=1), 1e-300)[:, None]
-    signed = np.einsum("ij,ij->i", points - closest, normal)
-    return np.where(found, best, -1), weights, signed, normal
+    offset = points - closest
+    signed = np.einsum("ij,ij->i", offset, normal)
+    # A point beside the master surface rather than above or below it (its closest point
+    # is on the surface's rim, off to one side): no contact, or a slave layer wider than
+    # its master would be "inside" it all along the master's edge.
+    lateral = np.linalg.norm(offset - signed[:, None] * normal, axis=1)
+    beside = lateral > BESIDE * np.abs(signed) + RIM_TOLERANCE * radius
+    return np.where(found & ~beside, best, -1), weights, signed, normal
 
 
 @dataclass
