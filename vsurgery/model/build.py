@@ -35,7 +35,7 @@ from vsurgery.errors import InputError, ModelError
 from vsurgery.fe.materials import material_models
 from vsurgery.fe.model import FEModel, Step
 from vsurgery.model.builder import ModelBuilder
-from vsurgery.model.cartilage import assign_faces, mesh_layer
+from vsurgery.model.cartilage import assign_faces, mesh_layer, separate
 from vsurgery.model.implants import BOND_MM, ImplantSettings, model_implant, screw_body
 from vsurgery.model.joints import CONTACT, TIE, JointSettings, model_joint, treatments
 from vsurgery.model.ligaments import SPRINGS_PER_LIGAMENT, add_ligament
@@ -45,6 +45,8 @@ from vsurgery.model.parts import MeshJob, mesh_parts
 #: The mesh sizes a model may be built at, mm: below, a wrist has millions of elements;
 #: above, a 2.6 mm cortex has no element through it.
 MESH_SIZE_RANGE = (0.5, 5.0)
+#: Rounds of thinning two layers of a joint apart where their tops still meet.
+SEPARATION_ROUNDS = 3
 
 
 @dataclass(frozen=True)
@@ -210,7 +212,7 @@ def build_model(
             anchors.append(anchor)
     for part, anchor in zip(mesh_parts(jobs, settings.workers), anchors, strict=True):
         builder.add_part(part, anchor)
-    layers_meshed = _mesh_cartilage(builder, construct, treated, settings)
+    layers_meshed = _mesh_cartilage(builder, construct, treated, settings, pose)
     lap("mesh")
 
     for bone, transform in pose.items():
@@ -270,43 +272,96 @@ def build_model(
     )
 
 
-def _mesh_cartilage(builder: ModelBuilder, construct, treated, settings) -> list[dict]:
-    """Mesh the cartilage layers of the joints modelled by contact or a tie; return what
-    model.json says of each."""
+def _mesh_cartilage(builder: ModelBuilder, construct, treated, settings, pose) -> list[dict]:
+    """Mesh the cartilage layers of the joints modelled by contact or a tie and add them to
+    the model, each no thicker than the room its joint leaves in the load case's `pose`
+    (the facing bone's mesh seen from the layer's bone as the pose will put them), and the
+    two layers of a joint in contact thinned where their faceted tops would still meet
+    (`separate`, up to `SEPARATION_ROUNDS` times); return what model.json says of each."""
+
+    def relative(a: str, b: str) -> np.ndarray:
+        return np.linalg.inv(pose.get(a, np.eye(4))) @ pose.get(b, np.eye(4))
+
+    wanted = [
+        layer
+        for layer in construct.cartilage
+        if layer.bone in construct.bones
+        and layer.facing in construct.bones
+        and treated.get(layer.joint) in (CONTACT, TIE)
+    ]
+    by_bone: dict[str, list] = {}
+    for layer in wanted:
+        by_bone.setdefault(layer.bone, []).append(layer)
+    faces_of = {}
+    for bone, layers in by_bone.items():
+        for layer, faces in zip(layers, assign_faces(builder.parts[bone], layers), strict=True):
+            faces_of[id(layer)] = faces
+    limits: dict[int, dict[int, float]] = {id(layer): {} for layer in wanted}
+
+    def mesh(layer):
+        facing = builder.surface_mesh(layer.facing)
+        turn = relative(layer.bone, layer.facing)
+        if not np.allclose(turn, np.eye(4)):
+            facing = facing.copy().apply_transform(turn)
+        return mesh_layer(
+            builder.parts[layer.bone],
+            layer,
+            faces_of[id(layer)],
+            settings.cartilage_rows,
+            facing,
+            limits[id(layer)],
+        )
+
+    meshes = {id(layer): mesh(layer) for layer in wanted}
+    pairs = {}
+    for layer in wanted:
+        if treated[layer.joint] == CONTACT:
+            pairs.setdefault(layer.joint, []).append(layer)
+    separated = {}
+    for joint, (a, b) in ((j, p) for j, p in pairs.items() if len(p) == 2):
+        for round_ in range(SEPARATION_ROUNDS):
+            ma, mb = meshes[id(a)], meshes[id(b)]
+            if ma is None or mb is None:
+                break
+            caps_a, caps_b = separate(
+                (builder.parts[a.bone], ma), (builder.parts[b.bone], mb), relative(a.bone, b.bone)
+            )
+            if not caps_a and not caps_b:
+                break
+            for layer, caps in ((a, caps_a), (b, caps_b)):
+                for node, cap in caps.items():
+                    limits[id(layer)][node] = min(cap, limits[id(layer)].get(node, np.inf))
+                meshes[id(layer)] = mesh(layer)
+            separated[joint] = round_ + 1
     out = []
-    for bone in construct.bones:
-        layers = [
-            layer
-            for layer in construct.cartilage_of(bone)
-            if layer.facing in construct.bones and treated.get(layer.joint) in (CONTACT, TIE)
-        ]
-        if not layers:
-            continue
-        part = builder.parts[bone]
-        for layer, faces in zip(layers, assign_faces(part, layers), strict=True):
-            mesh = mesh_layer(part, layer, faces, settings.cartilage_rows)
-            if mesh is None:  # a joint the mesh is too coarse to see: its bone stands in
-                out.append(
-                    {
-                        "name": f"{layer.bone}-cartilage-{layer.facing}",
-                        "joint": layer.joint,
-                        "bone": layer.bone,
-                        "wedges": 0,
-                        "note": "smaller than an element of the bone's mesh: not meshed",
-                    }
-                )
-                continue
-            builder.add_cartilage(mesh)
+    for layer in wanted:
+        mesh_ = meshes[id(layer)]
+        name = f"{layer.bone}-cartilage-{layer.facing}"
+        if mesh_ is None:  # a joint the mesh is too coarse to see: its bone stands in
             out.append(
                 {
-                    "name": mesh.name,
+                    "name": name,
                     "joint": layer.joint,
                     "bone": layer.bone,
-                    "wedges": len(mesh.elements),
-                    "area_mm2": round(mesh.area, 2),
-                    "construct_area_mm2": round(layer.area, 2),
-                    "mean_thickness_mm": round(mesh.mean_thickness, 3),
-                    "faces_left_out_folded": mesh.dropped_faces,
+                    "wedges": 0,
+                    "note": "smaller than an element of the bone's mesh: not meshed",
                 }
             )
+            continue
+        builder.add_cartilage(mesh_)
+        out.append(
+            {
+                "name": mesh_.name,
+                "joint": layer.joint,
+                "bone": layer.bone,
+                "wedges": len(mesh_.elements),
+                "area_mm2": round(mesh_.area, 2),
+                "construct_area_mm2": round(layer.area, 2),
+                "mean_thickness_mm": round(mesh_.mean_thickness, 3),
+                "faces_left_out_folded": mesh_.dropped_faces,
+                "nodes_thinned_to_the_facing_mesh": mesh_.trimmed_nodes,
+                "nodes_thinned_apart_from_the_other_layer": len(limits[id(layer)]),
+                "separation_rounds": separated.get(layer.joint, 0),
+            }
+        )
     return out
