@@ -363,9 +363,10 @@ def separate(
                 np.einsum("sk,tkd->tsd", _SAMPLES, nodes[faces]).reshape(-1, 3),
             ]
         )
-        under = [np.arange(len(layer.columns))[:, None]] + [
-            np.repeat(column_of[faces], len(_SAMPLES), axis=0)
-        ]
+        under = (
+            np.arange(len(layer.columns))[:, None],
+            np.repeat(column_of[faces], len(_SAMPLES), axis=0),
+        )
         near = closest_points(surface, points, 1.5)
         found = np.isfinite(near.distance)
         gap = np.full(len(points), np.inf)
