@@ -121,7 +121,7 @@ def test_a_neo_hookean_wedge_bar_stretched_by_30_percent_matches_the_analytic_fo
     )
     solution = solve(model)
     expected = _neo_hookean_uniaxial_force(1.3, 0.28, 0.15, 1.0)
-    assert solution.reactions["end"][0] == pytest.approx(expected, rel=1e-6)
+    assert solution.reactions["end"][0] == pytest.approx(expected, rel=2e-5)
 
 
 def _two_blocks_on_springs(law: str, force_x: float, nlgeom: bool = True):

@@ -91,11 +91,21 @@ ENERGY_TOLERANCE = 1e-8
 #: went round a cycle of three iterates, all within the force tolerance, without meeting
 #: the energy criterion.
 DISPLACEMENT_TOLERANCE = 1e-2
+#: After this many iterations the force tolerance is widened by `LATE_FORCE_FACTOR`, as
+#: CalculiX and Abaqus do (*CONTROLS: R_p = 0.02 in place of R_n = 0.005 after I_P = 9
+#: iterations): in closed joints the contact points at the rim keep switching, and the
+#: residual hovers at one to four times the tolerance without settling below it.
+LATE_ITERATIONS = 9
+LATE_FORCE_FACTOR = 4.0
 #: A residual below this times the largest diagonal stiffness (N/mm) times the largest
 #: displacement (mm) is rounding (about 5000 machine epsilons of the element forces that
 #: cancel in it): the increment has converged whatever the tolerances above say.
 ROUNDING = 1e-12
 MAX_ITERATIONS = 25
+#: An increment that would leave less than this share of itself to the step's end takes
+#: the rest too (the wrist's ramp ended on 0.025 s after 0.975 s: a Newton solve spent on
+#: a sliver).
+SLIVER = 0.25
 #: Stabilisation stiffness per node, as a fraction of the body's mean diagonal stiffness,
 #: unless the model's step asks for another (`vsurgery.fe.model.Step.stabilisation`).
 STABILISATION = 1e-7
@@ -603,6 +613,7 @@ class EmbeddedSolve:
             count = 0
             guess = None
             settling = 0
+            dt_done = 0.0  # the last converged increment's, 0 until one has (no predictor)
             retry, cut = False, SETTLING_CUT
             while t < step.time * (1 - 1e-12) or (
                 self.viscous and self.stab_nodes.any() and not self._settled(u, u_last, forces)
@@ -627,7 +638,12 @@ class EmbeddedSolve:
                     cut = cut**0.5 if retry else self._settling_cut(u - u_last)
                     self.stab_scale = max(self.stab_scale / cut, WEAKEST_SETTLING)
                 else:
-                    dt = min(dt, step.maximum_increment, step.time - t)
+                    dt = min(dt, step.maximum_increment)
+                    # the step's end in one increment rather than a sliver after this one
+                    remaining = step.time - t
+                    if remaining < (1 + SLIVER) * dt and remaining <= step.maximum_increment:
+                        dt = remaining
+                    dt = min(dt, remaining)
                     lam = (t + dt) / step.time
                 if not self.stab_nodes.any():
                     stab = 0.0
@@ -638,15 +654,23 @@ class EmbeddedSolve:
                 anchor = u if self.viscous else start_u
                 forces = previous.forces + lam * (target.forces - previous.forces)
                 prescribed = begin_presc + lam * (target.prescribed - begin_presc)
+                start = guess
+                if start is None and dt_done > 0.0 and t < step.time * (1 - 1e-12):
+                    # Newton starts from the last increment's displacement extrapolated
+                    # (Abaqus's EXTRAPOLATION=LINEAR): on the wrist the first correction
+                    # from the converged state, on a tangent whose contact and ligaments
+                    # are about to change, raised the residual 5000 times
+                    start = u + (dt / dt_done) * (u - u_last)
                 try:
                     u_new, its, residual, states_new, extras, work = self._increment(
-                        u, forces, prescribed, target.mask, stab, anchor, states, dt, guess
+                        u, forces, prescribed, target.mask, stab, anchor, states, dt, start
                     )
                 except (_Diverged, SolverError) as why:
                     self.increments.append(Increment(step.name, t + dt, dt, MAX_ITERATIONS, False))
                     retry = t >= step.time * (1 - 1e-12)
                     if retry:  # settling: the dampers were cut too far
                         self.stab_scale *= cut
+                    dt_done = 0.0  # the retry starts from the converged state
                     self._say(
                         f"step {step.name!r}: increment to t = {t + dt:.4g} s failed ({why}); "
                         "cutting back"
@@ -686,6 +710,7 @@ class EmbeddedSolve:
                 self.solid_energy += work
                 self._internal_committed = extras["internal"]
                 u_last, u, states = u, u_new, states_new
+                dt_done = dt
                 t = min(t + dt, step.time)
                 count += 1
                 self.increments.append(Increment(step.name, t, dt, its, True, residual))
@@ -780,12 +805,14 @@ class EmbeddedSolve:
         fixed = mask[self.retained].ravel()
         free = ~fixed
         tolerance = self.force_tolerance
+        predicted = guess is not None
         u = (u0 if guess is None else guess).copy()
         residual, tangent, extras = self._system(u, forces, stab, anchor, states)
         prescribed_q = prescribed[self.retained].ravel()
         first_energy = None
         last_dq = None
         rounding = 0.0  # N, the residual that rounding alone leaves (set with the tangent)
+        allowed = tolerance
         for iteration in range(1, MAX_ITERATIONS + 1):
             R = self._reduce(residual)
             # the force scale: the largest applied, reaction or internal force now, or the
@@ -808,11 +835,13 @@ class EmbeddedSolve:
                     np.sum((u - u0) * (self._internal_committed + extras["internal"]))
                 )
                 moved = float(np.abs(u - u0).max(initial=0.0))
+                correction = np.abs(last_dq[free]).max(initial=0.0) / max(moved, 1e-300)
+                allowed = tolerance * (LATE_FORCE_FACTOR if iteration > LATE_ITERATIONS else 1.0)
                 if force_error <= rounding or (
-                    force_error <= tolerance * scale_force
+                    force_error <= allowed * scale_force
                     and (
                         energy <= ENERGY_TOLERANCE * max(first_energy, abs(work))
-                        or np.abs(last_dq[free]).max(initial=0.0) <= DISPLACEMENT_TOLERANCE * moved
+                        or correction <= DISPLACEMENT_TOLERANCE
                     )
                 ):
                     new_states = [contact_mod.ContactState(ev.slip) for ev in extras["contact"]]
@@ -839,7 +868,7 @@ class EmbeddedSolve:
             # increment's size; later corrections only need to reduce the residual (inexact
             # Newton): convergence is judged on the exact residual all the same
             guess = None
-            if iteration == 1 and self._first_correction is not None:
+            if iteration == 1 and not predicted and self._first_correction is not None:
                 previous_dq, previous_dt = self._first_correction
                 guess = previous_dq * (dt / previous_dt) if len(previous_dq) == len(b) else None
             # CG may stop at negative curvature (a tangent made indefinite by a large trial
@@ -859,7 +888,9 @@ class EmbeddedSolve:
             self.solve_records.append(record)
             self._say(
                 f"  iteration {iteration}: force residual {force_error:.3e} N "
-                f"(tolerance {tolerance * scale_force:.1e} N); {record}"
+                f"(tolerance {allowed * scale_force:.1e} N)"
+                + (f", last correction {correction:.1e} of the increment" if iteration > 1 else "")
+                + f"; {record}"
             )
             if first_energy is None:  # the work of the first correction, loads and supports
                 first_energy = max(abs(float(dq[free] @ b[free])), 1e-300)
