@@ -64,7 +64,14 @@ def model_implant(
         body = builder.body(name)
         in_plate = builder.faces_near(name, plate_surface, bond)
         tied_nodes = np.unique(body.faces[in_plate]) if len(in_plate) else np.zeros(0, int)
-        entry: dict[str, Any] = {"screw": name, "holds": list(screw.holds), "ties": []}
+        entry: dict[str, Any] = {
+            "screw": name,
+            "holds": list(screw.holds),
+            "diameter_mm": float(screw.diameter),
+            "length_mm": float(screw.length),
+            "head_height_mm": float(screw.head_height),
+            "ties": [],
+        }
         if len(in_plate):
             slave = builder.face_surface(f"{name}-head", name, in_plate)
             master = builder.face_surface(

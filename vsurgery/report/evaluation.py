@@ -15,8 +15,10 @@ surfaces. The schema (``schema_version`` below, described in docs/evaluation.md)
   value the joint model gives, and whether the share lies within `SHARE_TOLERANCE_PT`;
 - ``implant``: von Mises stress of plate and screws, the peak raw and after the artefact
   filter (`ArtefactFilter`), what the filter dropped, where the peak is, the plate's
-  largest high-stress zone, each screw's axial and bending stress where it crosses from one
-  body into the next, and the peak in the bone next to the implant;
+  largest high-stress zone (`high_stress_zone`), each screw's axial and bending stress
+  where it crosses from one body into the next (`screw_sections`, read as a beam by
+  `vsurgery.report.sections`), and the peak in the bone next to the implant
+  (`bone_next_to_implant`);
 - ``equilibrium_error``: |applied loads + reactions| / |applied loads|;
 - ``solver``: which one, its version, increments, Newton iterations, seconds by phase,
   stabilisation share.
@@ -26,20 +28,32 @@ Units: N, MPa, mm.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
 
 from vsurgery.errors import InputError
+from vsurgery.fe.elements import element_type
+from vsurgery.fe.meshes import element_volumes
+from vsurgery.report.sections import element_centres, section_stress
 from vsurgery.solvers.solution import Solution, von_mises
+from vsurgery.surgery.trajectory import bone_paths
 
 SCHEMA_VERSION = 1
 #: A load share is plausible within this many percentage points of the literature's.
 SHARE_TOLERANCE_PT = 10.0
 #: Plate elements above this share of the (filtered) peak make its high-stress zones.
 ZONE_SHARE = 0.5
+#: A screw's section is read over a slab this many implant element sizes thick each side.
+SLAB_ELEMENTS = 0.75
+#: Bone elements whose centre lies this close to an implant node are next to it, mm.
+NEXT_TO_IMPLANT_MM = 1.0
 
 
 @dataclass(frozen=True)
@@ -190,27 +204,17 @@ def implant_stress(built, solution: Solution, artefacts: ArtefactFilter) -> dict
         if tie.name.endswith("-plate-tie"):
             interface[builder.surface_nodes(tie.slave)] = True
             interface[builder.surface_nodes(tie.master)] = True
-    rows = []
-    for i in implant_blocks:
-        block = model.blocks[i]
-        stress = _element_von_mises(solution, i)
-        touches = interface[block.connectivity].any(axis=1)
-        centre = (builder.nodes + solution.displacement)[block.connectivity].mean(axis=1)
-        for k in range(len(block)):
-            rows.append(
-                (
-                    block.part,
-                    block.region,
-                    float(stress[k]),
-                    bool(touches[k]),
-                    centre[k],
-                    int(block.ids[k]),
-                )
-            )
-    stress = np.array([r[2] for r in rows])
-    at_interface = np.array([r[3] for r in rows])
+    position = builder.nodes + solution.displacement
+    block_of = np.concatenate([np.full(len(model.blocks[i]), i) for i in implant_blocks])
+    stress = np.concatenate([_element_von_mises(solution, i) for i in implant_blocks])
+    conn = [model.blocks[i].connectivity for i in implant_blocks]
+    touches = np.concatenate([interface[c].any(axis=1) for c in conn])
+    centre = np.concatenate([position[c].mean(axis=1) for c in conn])
+    element = np.concatenate([model.blocks[i].ids for i in implant_blocks])
+    part = np.array([model.blocks[i].part for i in block_of])
+    region = np.array([model.blocks[i].region for i in block_of])
     if artefacts.rule == "interface":
-        dropped = at_interface & (stress > artefacts.threshold_MPa)
+        dropped = touches & (stress > artefacts.threshold_MPa)
     elif artefacts.rule == "percentile":
         dropped = stress > np.percentile(stress, artefacts.percentile)
     else:
@@ -219,24 +223,22 @@ def implant_stress(built, solution: Solution, artefacts: ArtefactFilter) -> dict
     filtered = int(kept[np.argmax(stress[kept])]) if len(kept) else raw
 
     def where(k: int) -> dict[str, Any]:
-        part, region, value, touching, centre, element = rows[k]
         place = (
             "plate-screw interface"
-            if touching
-            else ("plate body" if region == "plate" else "screw shaft")
+            if touches[k]
+            else ("plate body" if region[k] == "plate" else "screw shaft")
         )
         return {
-            "part": part,
-            "region": region,
-            "element": element,
+            "part": str(part[k]),
+            "region": str(region[k]),
+            "element": int(element[k]),
             "at": place,
-            "von_mises_MPa": value,
-            "position_mm": centre.tolist(),
+            "von_mises_MPa": float(stress[k]),
+            "position_mm": centre[k].tolist(),
         }
 
-    by_part: dict[str, list[float]] = {}
-    for part, _, value, _, _, _ in (rows[k] for k in kept):
-        by_part.setdefault(part, []).append(value)
+    parts = sorted(set(part[kept].tolist()))
+    plate = [i for i in implant_blocks if model.blocks[i].region == "plate"]
     return {
         "peak_von_mises_MPa": {"raw": float(stress[raw]), "filtered": float(stress[filtered])},
         "peak": {"raw": where(raw), "filtered": where(filtered)},
@@ -246,9 +248,161 @@ def implant_stress(built, solution: Solution, artefacts: ArtefactFilter) -> dict
             "elements_dropped": int(dropped.sum()),
             "share_dropped": float(dropped.mean()),
         },
-        "elements": len(rows),
-        "peak_by_part_MPa": {p: float(max(v)) for p, v in sorted(by_part.items())},
-        "mean_by_part_MPa": {p: float(np.mean(v)) for p, v in sorted(by_part.items())},
+        "elements": len(stress),
+        "peak_by_part_MPa": {p: float(stress[kept][part[kept] == p].max()) for p in parts},
+        "mean_by_part_MPa": {p: float(stress[kept][part[kept] == p].mean()) for p in parts},
+        "plate_zone": high_stress_zone(
+            model, solution, plate, ~dropped[np.isin(block_of, plate)], interface
+        ),
+        "screws": screw_sections(built, solution),
+        "bone_next_to_implant": bone_next_to_implant(built, solution),
+    }
+
+
+def high_stress_zone(
+    model, solution: Solution, blocks: list[int], kept: np.ndarray, interface: np.ndarray
+) -> dict[str, Any] | None:
+    """Return the plate's largest high-stress zone: of its elements (`blocks`; `kept` (m,)
+    those the artefact filter keeps) above `ZONE_SHARE` of their peak, the largest set that
+    shares nodes, by volume: its ``elements``, ``volume_mm3``, ``mean_von_mises_MPa`` (volume
+    weighted), ``peak_von_mises_MPa``, ``centre_mm`` and whether it reaches a screw hole
+    (``at_screw_hole``: it touches the bonded plate-screw interface). None without a plate."""
+    if not blocks:
+        return None
+    conn = np.concatenate([model.blocks[i].connectivity for i in blocks])
+    kinds = [element_type(model.blocks[i].element) for i in blocks]
+    stress = np.concatenate([_element_von_mises(solution, i) for i in blocks])
+    volume = np.concatenate(
+        [
+            np.abs(element_volumes(model.nodes, model.blocks[i].connectivity, kind))
+            for i, kind in zip(blocks, kinds, strict=True)
+        ]
+    )
+    if not kept.any():
+        return None
+    high = kept & (stress >= ZONE_SHARE * stress[kept].max())
+    chosen = np.flatnonzero(high)
+    # elements that share a node are one zone
+    corners = conn[chosen][:, : kinds[0].corners]
+    rows = np.repeat(np.arange(len(chosen)), corners.shape[1])
+    incidence = sp.csr_matrix(
+        (np.ones(corners.size), (rows, corners.ravel())), shape=(len(chosen), len(model.nodes))
+    )
+    _, label = connected_components(incidence @ incidence.T, directed=False)
+    sizes = np.bincount(label, weights=volume[chosen])
+    zone = chosen[label == int(np.argmax(sizes))]
+    centre = (model.nodes + solution.displacement)[conn[zone][:, : kinds[0].corners]]
+    return {
+        "threshold_MPa": float(ZONE_SHARE * stress[kept].max()),
+        "elements": len(zone),
+        "volume_mm3": float(volume[zone].sum()),
+        "mean_von_mises_MPa": float(np.average(stress[zone], weights=volume[zone])),
+        "peak_von_mises_MPa": float(stress[zone].max()),
+        "centre_mm": centre.reshape(-1, 3).mean(axis=0).tolist(),
+        "at_screw_hole": bool(interface[conn[zone]].any()),
+    }
+
+
+def screw_sections(built, solution: Solution) -> list[dict[str, Any]]:
+    """Return, per screw, the beam reading (`vsurgery.report.sections.section_stress`) of
+    each section where it crosses from one body into the next along its axis: out of the
+    plate into the first bone it holds, from each bone into the next (the middle of the
+    space between them); ``sections`` is empty where a section holds too few elements."""
+    builder, model = built.builder, built.model
+    out = []
+    slab = SLAB_ELEMENTS * built.settings.implant_mesh_size
+    for implant in built.records.get("implants", ()):
+        plate = builder.nodes[builder.body(implant["plate"]).nodes]
+        for entry in implant["screws"]:
+            name = entry["screw"]
+            index = next(i for i, b in enumerate(model.blocks) if b.part == name)
+            block = model.blocks[index]
+            origin, axis = _screw_axis(builder.nodes[builder.body(name).nodes], plate)
+            radius = 0.5 * entry["diameter_mm"]
+            bones = {b: builder.surface_mesh(b) for b in entry["holds"] if b in builder.bodies}
+            path = bone_paths(bones, origin, axis)[0] if bones else []
+            places = []
+            if path:
+                places.append((f"plate-{path[0].bone}", path[0].enter))
+            for before, after in itertools.pairwise(path):
+                if before.bone != after.bone:
+                    places.append(
+                        (f"{before.bone}-{after.bone}", 0.5 * (before.leave + after.enter))
+                    )
+            sections = []
+            for crossing, at in places:
+                at = max(at, entry["head_height_mm"] + slab)  # the shaft, not the head
+                reading = section_stress(
+                    builder.nodes,
+                    block.connectivity,
+                    element_type(block.element),
+                    solution.stress[index],
+                    origin,
+                    axis,
+                    at,
+                    radius,
+                    slab,
+                )
+                if reading is not None:
+                    sections.append({"crossing": crossing, **reading})
+            out.append({"screw": name, "holds": list(entry["holds"]), "sections": sections})
+    return out
+
+
+def _screw_axis(points: np.ndarray, plate: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Return (the head's end on the axis (3,) mm, the unit axis toward the tip) of a
+    screw's nodes `points` (its longest principal direction; the head is the end nearer
+    the plate's nodes `plate`)."""
+    centre = points.mean(axis=0)
+    axis = np.linalg.svd(points - centre, full_matrices=False)[2][0]
+    along = (points - centre) @ axis
+    ends = centre + np.outer([along.min(), along.max()], axis)
+    near = cKDTree(plate).query(ends)[0]
+    if near[1] < near[0]:
+        axis, ends = -axis, ends[::-1]
+    return ends[0], axis
+
+
+def bone_next_to_implant(built, solution: Solution) -> dict[str, Any] | None:
+    """Return the von Mises peak of the bone next to the implant: over the bone elements
+    whose centre lies within `NEXT_TO_IMPLANT_MM` of a plate or screw node, the peak,
+    where (bone, region, element, position) and the peak per bone. None without one."""
+    builder, model = built.builder, built.model
+    implant = [b for b in builder.bodies.values() if b.kind in ("plate", "screw")]
+    bones = [i for i, b in enumerate(model.blocks) if b.region in ("cortical", "cancellous")]
+    if not implant or not bones:
+        return None
+    tree = cKDTree(builder.nodes[np.concatenate([b.nodes for b in implant])])
+    best: dict[str, Any] | None = None
+    per_bone: dict[str, float] = {}
+    for i in bones:
+        block = model.blocks[i]
+        centre = element_centres(builder.nodes, block.connectivity, element_type(block.element))
+        near = np.flatnonzero(
+            tree.query(centre, distance_upper_bound=NEXT_TO_IMPLANT_MM)[0] < np.inf
+        )
+        if not len(near):
+            continue
+        stress = _element_von_mises(solution, i)[near]
+        k = int(np.argmax(stress))
+        per_bone[block.part] = max(per_bone.get(block.part, 0.0), float(stress[k]))
+        if best is None or stress[k] > best["von_mises_MPa"]:
+            best = {
+                "bone": block.part,
+                "region": block.region,
+                "element": int(block.ids[near[k]]),
+                "von_mises_MPa": float(stress[k]),
+                "position_mm": (
+                    centre[near[k]]
+                    + solution.displacement[block.connectivity[near[k]]].mean(axis=0)
+                ).tolist(),
+            }
+    if best is None:
+        return None
+    return {
+        "within_mm": NEXT_TO_IMPLANT_MM,
+        "peak": best,
+        "peak_by_bone_MPa": dict(sorted(per_bone.items())),
     }
 
 
