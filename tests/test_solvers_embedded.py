@@ -3,6 +3,8 @@ friction, contact pressure, ties, connectors, and the errors of models that cann
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from scipy.optimize import brentq
@@ -464,3 +466,17 @@ def test_a_stiff_sphere_pressed_on_an_elastic_block_makes_hertz_contact():
     p0 = 3 * F / (2 * np.pi * a**2)
     assert 0.9 * p0 < contact.peak_pressure < 2 * p0
     assert solution.diagnostics["stabilisation_energy_share"] < 0.05
+
+
+def test_a_bar_crushed_beyond_its_length_names_the_element_that_turned_inside_out():
+    nodes, conn, sets, _, step = _held_bar("C3D15", stretch_mm=-4.4, nlgeom=True)
+    model = FEModel(
+        nodes=nodes,
+        blocks=(ElementBlock("bar", "C3D15", conn),),
+        materials=(Material.neo_hookean("m", 0.28, 0.15),),
+        sections=(Section("bar", "m"),),
+        node_sets=tuple(sets),
+        steps=(dataclasses.replace(step, minimum_increment=0.01),),
+    )
+    with pytest.raises(SolverError, match=r"element \d+ of bar turned inside out"):
+        solve(model)

@@ -190,6 +190,7 @@ class SolidAssembler:
         self.pairs = {b.element_type: np.triu_indices(b.shape.n_nodes) for b in blocks}
         self.slots = [self._slots(b.connectivity, self.pairs[b.element_type]) for b in blocks]
         self._transpose, self._diagonal = self._mirror_map()
+        self.inverted = ""  # the element `nonlinear` found turned inside out, for messages
         # reference gradients of the finite-strain elements are kept: they are re-used at
         # every Newton iteration and are few (cartilage layers)
         self._reference: dict[int, tuple[np.ndarray, np.ndarray]] = {}
@@ -301,10 +302,11 @@ class SolidAssembler:
     ) -> tuple[np.ndarray, np.ndarray | None, float]:
         """Return the internal force (n, 3), N, and tangent data of the finite-strain
         blocks at displacements `u` (n, 3), mm, and the smallest volume ratio J among their
-        Gauss points (<= 0 when an element turned inside out)."""
+        Gauss points (<= 0 when an element turned inside out: `inverted` then names it)."""
         force = np.zeros((self.n_nodes, 3))
         data = self.empty_data() if tangent else None
         j_min = np.inf
+        self.inverted = ""
         for k, (G, w) in self._reference.items():
             block = self.blocks[k]
             nn = block.shape.n_nodes
@@ -313,6 +315,10 @@ class SolidAssembler:
                 f, K, _, J = finite_strain(G[part], w[part], u[conn], block.law, tangent)
                 j_min = min(j_min, float(J.min()))
                 if j_min <= 0:
+                    worst = np.arange(len(G))[part][
+                        np.argmin(J.reshape(len(conn), -1).min(axis=1))
+                    ]
+                    self.inverted = f"element {block.element_ids[worst]} of {block.name}"
                     return force, data, j_min
                 np.add.at(force, conn.ravel(), f.reshape(-1, 3))
                 if tangent:

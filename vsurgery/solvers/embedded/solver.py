@@ -535,7 +535,7 @@ class EmbeddedSolve:
         internal = (K_lin @ u.ravel()).reshape(-1, 3)
         f_nl, data_nl, j_min = self.assembler.nonlinear(u, tangent)
         if j_min <= 0:
-            raise _Diverged("an element turned inside out (J <= 0)")
+            raise _Diverged(f"{self.assembler.inverted} turned inside out (J <= 0)")
         internal += f_nl
         self.timer.add("assembly", t0)
         residual = internal - forces
@@ -937,7 +937,7 @@ class EmbeddedSolve:
         if state is not None and (s0 >= 0 or s_high <= 0 or abs(s_high) <= 0.8 * abs(s0)):
             return (1.0, *state)
         if s0 >= 0:
-            raise _Diverged("an element turned inside out (J <= 0)")
+            raise _Diverged(f"{self.assembler.inverted} turned inside out (J <= 0)")
         low, s_low, high = 0.0, s0, 1.0
         kept = (abs(s_high), 1.0, state) if state is not None else None
         while high - low > 1e-3 and high > 0.1 + 1e-9:
@@ -959,7 +959,9 @@ class EmbeddedSolve:
                 high, s_high = alpha, s_alpha
                 s_low *= 0.5
         if kept is None:
-            raise _Diverged("an element turned inside out (J <= 0) even at a tenth of the step")
+            raise _Diverged(
+                f"{self.assembler.inverted} turned inside out (J <= 0) even at a tenth of the step"
+            )
         return (kept[1], *kept[2])
 
     # -- results -------------------------------------------------------------------------
