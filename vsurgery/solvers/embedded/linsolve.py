@@ -53,6 +53,10 @@ UNSYMMETRIC_PIVOT_THRESHOLD = 0.01
 #: The most Krylov iterations preconditioned by a kept factorisation before it is renewed.
 REUSE_ITERATIONS = 30
 
+#: A relative residual above this (or ten times what was asked) after a solve means the
+#: matrix is singular.
+SINGULAR_RESIDUAL = 1e-4
+
 #: The most Krylov iterations of one solve with a fresh AMG hierarchy.
 MAX_ITERATIONS = 2000
 
@@ -195,9 +199,8 @@ class LinearSolver:
                 "singular (a part is free to move, or a material constant is zero)"
             )
         residual = float(np.linalg.norm(b - K @ x)) / norm_b
-        if (
-            residual > 1e-4 and not truncated
-        ):  # a factorisation that "succeeded" on a singular matrix
+        # a factorisation that "succeeded" on a singular matrix leaves far more than asked
+        if residual > max(SINGULAR_RESIDUAL, 10.0 * (rtol or self.rtol)) and not truncated:
             raise SolverError(
                 f"the {self.method} linear solve left a relative residual of {residual:.1e}: "
                 "the stiffness matrix is singular (a part is free to move)"

@@ -91,6 +91,9 @@ ENERGY_TOLERANCE = 1e-8
 #: went round a cycle of three iterates, all within the force tolerance, without meeting
 #: the energy criterion.
 DISPLACEMENT_TOLERANCE = 1e-2
+#: The range of relative residuals a Newton correction after the first is solved to by
+#: an iterative linear solver (`EmbeddedSolve._forcing`).
+LINEAR_RTOL = (1e-6, 1e-3)
 #: After this many iterations the force tolerance is widened by `LATE_FORCE_FACTOR`, as
 #: CalculiX and Abaqus do (*CONTROLS: R_p = 0.02 in place of R_n = 0.005 after I_P = 9
 #: iterations): in closed joints the contact points at the rim keep switching, and the
@@ -173,6 +176,7 @@ class EmbeddedSolve:
         self.solve_records: list = []
         self.force_scales: list[float] = []
         self._first_correction: tuple[np.ndarray, float] | None = None
+        self._node_parts: np.ndarray | None = None  # each node's part, made when needed
         self._internal_committed = np.zeros((model.n_nodes, 3))
         self.stab_scale = 1.0
         self.force_tolerance = FORCE_TOLERANCE
@@ -749,6 +753,14 @@ class EmbeddedSolve:
                 )
         return self._solution(u, states)
 
+    def _part_at(self, node: int) -> str:
+        """The part (element block) node `node` belongs to, for messages."""
+        if self._node_parts is None:
+            self._node_parts = np.full(len(self.nodes), "", dtype=object)
+            for block in self.model.blocks:
+                self._node_parts[block.connectivity.ravel()] = block.part or block.name
+        return str(self._node_parts[node]) or f"node {node + 1}"
+
     def _free_hint(self, u: np.ndarray) -> str:
         norm = np.linalg.norm(u, axis=1)
         held = holding(self.model)
@@ -878,7 +890,7 @@ class EmbeddedSolve:
                 b,
                 self.symmetric,
                 x0=guess,
-                rtol=None if iteration == 1 else 1e-6,
+                rtol=None if iteration == 1 else self._forcing(b[free], allowed * scale_force),
                 truncate=True,
             )
             dq[fixed] = step_presc[fixed]  # exactly, whatever the iterative solve reached
@@ -889,7 +901,12 @@ class EmbeddedSolve:
             self._say(
                 f"  iteration {iteration}: force residual {force_error:.3e} N "
                 f"(tolerance {allowed * scale_force:.1e} N)"
-                + (f", last correction {correction:.1e} of the increment" if iteration > 1 else "")
+                + (
+                    f", last correction {correction:.1e} of the increment (largest in "
+                    f"{self._part_at(np.abs(self._expand(last_dq)).max(axis=1).argmax())})"
+                    if iteration > 1
+                    else ""
+                )
                 + f"; {record}"
             )
             if first_energy is None:  # the work of the first correction, loads and supports
@@ -909,6 +926,16 @@ class EmbeddedSolve:
                 self._say(f"    line search: step {alpha:.2f} of the correction")
             last_dq = dq * alpha
         raise _Diverged(f"no convergence in {MAX_ITERATIONS} iterations")
+
+    @staticmethod
+    def _forcing(b: np.ndarray, tolerance: float) -> float:
+        """Return the relative residual a later Newton correction is solved to: what leaves
+        the linear residual at a tenth of the force `tolerance` (N), within [`LINEAR_RTOL`]
+        (an inexact Newton method: accuracy beyond what the force criterion can see only
+        costs Krylov iterations; on the wrist they were a third of the solve time)."""
+        low, high = LINEAR_RTOL
+        norm = float(np.linalg.norm(b))
+        return high if norm == 0 else min(high, max(low, 0.1 * tolerance / norm))
 
     def _line_search(self, u, dq, fixed, s0, system_args):
         """Return (alpha, u, residual, tangent, extras) at u + alpha dq, the prescribed
