@@ -17,8 +17,8 @@ BONE = "capitate"
 def place(construct, length, width, thickness):
     """Centre the plate over the capitate's centre, its long axis distal, resting on the
     highest point of the bone under it."""
+    from vsurgery.geometry.heightmap import height_map, square_grid
     from vsurgery.geometry.transforms import frame_from_normal
-    from vsurgery.surgery.heightmap import height_map, square_grid
     from vsurgery.surgery.implant import Placement, ScrewChoice
 
     construct.require([BONE], "the straight plate")

@@ -30,12 +30,12 @@ from vsurgery.geometry.collision import (
     penetration_depth,
     proximity,
 )
+from vsurgery.geometry.heightmap import height_map, square_grid
 from vsurgery.plugins.types import Parameter
 from vsurgery.surgery.cartilage import overlap_fractions
 from vsurgery.surgery.construct import Construct
-from vsurgery.surgery.heightmap import FLUSH_CLOSING_MM, height_map, square_grid
 from vsurgery.surgery.impingement import sweep_extension
-from vsurgery.surgery.implant import Implant
+from vsurgery.surgery.implant import FLUSH_CLOSING_MM, Implant
 from vsurgery.surgery.trajectory import bone_paths, purchase
 
 PASS, WARN, FAIL, INFO = "pass", "warn", "fail", "info"
@@ -312,7 +312,7 @@ def protrusion(construct: Construct, implant: Implant, closing: float) -> tuple[
     operative) bone surface beneath it, along the plate normal, and the share of the plate
     with no bone beneath it (none within `UNDER_PLATE_MM`).
 
-    Both surfaces are height maps on a grid over the plate (`vsurgery.surgery.heightmap`);
+    Both surfaces are height maps on a grid over the plate (`vsurgery.geometry.heightmap`);
     the bone surface is closed by a disc of `closing` mm, so that a plate over the cleft
     between two bones is measured against the bone surface on either side of it.
     """

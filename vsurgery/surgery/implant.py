@@ -40,6 +40,10 @@ from vsurgery.geometry.transforms import (
     unit,
 )
 
+#: The closing radius that turns a bone height map into the surface a plate must sit flush
+#: with, mm: it fills joint lines and the four-corner pit (up to 6 mm across).
+FLUSH_CLOSING_MM = 3.0
+
 #: Facets of a screw's circular sections: 20 sides with the radius scaled so that the
 #: polygon's area is the circle's (drilled volumes and shaft stiffness stay exact).
 SCREW_SECTIONS = 20

@@ -48,8 +48,8 @@ import trimesh
 
 from vsurgery.errors import SurgeryError
 from vsurgery.geometry.collision import Collider, intersects, proximity
+from vsurgery.geometry.heightmap import HeightMap, height_map, square_grid
 from vsurgery.geometry.transforms import apply, frame_from_normal, rotation_about, tilted, unit
-from vsurgery.surgery.heightmap import HeightMap, height_map, square_grid
 from vsurgery.surgery.impingement import extension_axis
 from vsurgery.surgery.implant import Implant, Placement, Reamer, ScrewChoice
 from vsurgery.surgery.screw_set import Hole, choose_screw_set, fit_screws

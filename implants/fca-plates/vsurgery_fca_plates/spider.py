@@ -31,7 +31,7 @@ Placement (`place`), as the surgeon does it:
    the anatomical dorsal axis, for which the dorsal surface under the plate stands least
    above its lowest point on average) and sink it until no part stands more than half the
    flush tolerance above that surface, joint lines and the four-corner pit closed over
-   (`vsurgery.surgery.heightmap.FLUSH_CLOSING_MM`) as the extensor tendons glide over
+   (`vsurgery.surgery.implant.FLUSH_CLOSING_MM`) as the extensor tendons glide over
    them: the reaming "until the plate sits flush";
 3. shift (up to 4 mm) and turn the plate, and choose which bone each hole's screw goes
    into (the bones in their order about the centre, two screws each but the hamate's
@@ -55,9 +55,9 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from vsurgery.errors import SurgeryError
+from vsurgery.geometry.heightmap import HeightMap, height_map, square_grid
 from vsurgery.geometry.transforms import cone_directions, frame_from_normal
-from vsurgery.surgery.heightmap import FLUSH_CLOSING_MM, HeightMap, height_map, square_grid
-from vsurgery.surgery.implant import Implant, Placement, Reamer, ScrewChoice
+from vsurgery.surgery.implant import FLUSH_CLOSING_MM, Implant, Placement, Reamer, ScrewChoice
 from vsurgery.surgery.screw_set import CONE_RINGS, Hole, choose_screw_set, fit_screws
 from vsurgery.surgery.trajectory import ScrewSpec, first_crossings
 from vsurgery_fca_plates.screws import (

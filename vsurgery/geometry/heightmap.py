@@ -19,10 +19,6 @@ import trimesh
 from scipy import ndimage
 from scipy.spatial import cKDTree
 
-#: The closing radius that turns a bone height map into the surface a plate must sit flush
-#: with, mm: it fills joint lines and the four-corner pit (up to 6 mm across).
-FLUSH_CLOSING_MM = 3.0
-
 
 @dataclass(frozen=True)
 class HeightMap:
