@@ -145,7 +145,8 @@ def _shafts_in_bone(construct, implant) -> list[tuple[float, float]]:
     """Each screw's shaft below the plate in bone (mm) and its share of that shaft,
     measured apart from the checks: exact ray crossings of the pre-operative bones where
     they are now, from the plate's underside to the tip."""
-    from vsurgery.surgery.trajectory import bone_paths, shaft_in_bone
+    from vsurgery.geometry.rays import bone_paths
+    from vsurgery.surgery.trajectory import shaft_in_bone
 
     bones = {b: construct.original(b) for b in construct.bones}
     paths = bone_paths(

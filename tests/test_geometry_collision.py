@@ -1,4 +1,5 @@
-"""Collision and distance queries: analytic values for spheres, rigid-motion invariance."""
+"""Collision and distance queries: analytic values for spheres, rigid-motion invariance,
+segment distances against a dense sampling."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ from vsurgery.geometry.collision import (
     overlap_depth,
     penetration_depth,
     proximity,
+    segment_distances,
 )
 
 RADIUS = 5.0
@@ -113,3 +115,15 @@ def test_overlap_depth_of_spheres_is_the_overlap_and_zero_apart():
         2.0, abs=0.01
     )
     assert overlap_depth(Collider(sphere()), Collider(sphere(10.5)), 0.5) == 0.0
+
+
+def test_segment_distances_match_a_dense_sampling():
+    rng = np.random.default_rng(3)
+    p0, p1, q0, q1 = (rng.normal(size=(40, 3)) * 5 for _ in range(4))
+    t = np.linspace(0, 1, 401)
+    for i in range(40):
+        a = p0[i] + np.outer(t, p1[i] - p0[i])
+        b = q0[i] + np.outer(t, q1[i] - q0[i])
+        brute = np.min(np.linalg.norm(a[:, None] - b[None], axis=2))
+        got = segment_distances(p0[i : i + 1], p1[i : i + 1], q0[i : i + 1], q1[i : i + 1])[0]
+        assert got <= brute + 1e-9 and got == pytest.approx(brute, abs=0.05)

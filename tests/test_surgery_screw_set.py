@@ -8,10 +8,11 @@ import pytest
 import trimesh
 
 from vsurgery.errors import SurgeryError
+from vsurgery.geometry.collision import segment_distances
 from vsurgery.geometry.transforms import frame_from_normal, tilted
 from vsurgery.surgery.implant import Placement
 from vsurgery.surgery.screw_set import Hole, choose_screw_set, fit_screws, hole_options
-from vsurgery.surgery.trajectory import ScrewSpec, segment_distances
+from vsurgery.surgery.trajectory import ScrewSpec
 
 SPEC = ScrewSpec(diameter=2.4, head_height=1.5, lengths=tuple(range(6, 41)), margin=1.0)
 FRAME = frame_from_normal(np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0]))

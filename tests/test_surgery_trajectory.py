@@ -1,56 +1,23 @@
-"""Screw trajectories: exact crossings of closed surfaces, purchase, stock lengths, aiming."""
+"""Screw trajectories: purchase, stock lengths, aiming."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import trimesh
+from test_geometry_rays import two_blocks
 
 from vsurgery.errors import SurgeryError
+from vsurgery.geometry.rays import Crossing
 from vsurgery.surgery.trajectory import (
-    Crossing,
     ScrewSpec,
     auto_length,
-    bone_paths,
-    first_crossings,
     purchase,
     screw_options,
-    segment_distances,
     shaft_purchases,
 )
 
-
-def two_blocks() -> dict[str, trimesh.Trimesh]:
-    """A 10 mm block above a 12 mm block, 1 mm apart: z in [-10, 0] and [-23, -11]."""
-    upper = trimesh.creation.box(extents=[20, 20, 10]).apply_translation([0, 0, -5])
-    lower = trimesh.creation.box(extents=[20, 20, 12]).apply_translation([0, 0, -17])
-    return {"lunate": upper, "triquetrum": lower}
-
-
 SPEC = ScrewSpec(diameter=2.4, head_height=1.5, lengths=tuple(range(6, 41, 2)), margin=1.0)
-
-
-def test_bone_paths_are_the_exact_stretches_inside_each_surface():
-    [path] = bone_paths(two_blocks(), np.array([[0.0, 0.0, 2.0]]), np.array([[0.0, 0.0, -1.0]]))
-    assert path == [Crossing("lunate", 2.0, 12.0), Crossing("triquetrum", 13.0, 25.0)]
-
-
-def test_a_trajectory_that_starts_inside_a_bone_enters_it_at_zero():
-    [path] = bone_paths(two_blocks(), np.array([[1.0, 1.0, -4.0]]), np.array([[0, 0, -1.0]]))
-    assert path[0] == Crossing("lunate", 0.0, 6.0)
-
-
-def test_first_crossings_are_the_first_stretch_of_each_path():
-    blocks = two_blocks()
-    starts = np.array([[0.0, 0.0, 2.0], [1.0, 1.0, -4.0], [0.0, 0.0, -10.5], [30.0, 0, 0]])
-    axes = np.tile([0.0, 0.0, -1.0], (4, 1))
-    bone, enter, leave = first_crossings(blocks, starts, axes)
-    # Above the lunate; inside it; in the 1 mm gap between the two; beside both.
-    np.testing.assert_array_equal(bone, [0, 0, 1, -1])
-    np.testing.assert_allclose(enter[:3], [2.0, 0.0, 0.5])
-    np.testing.assert_allclose(leave[:3], [12.0, 6.0, 12.5])
-    for k, path in enumerate(bone_paths(blocks, starts, axes)[:3]):
-        assert (path[0].enter, path[0].exit) == pytest.approx((enter[k], leave[k]))
 
 
 def test_purchase_needs_the_held_bones_in_order_across_a_short_gap():
@@ -67,18 +34,6 @@ def test_auto_length_is_the_longest_stock_length_short_of_the_far_cortex():
     assert auto_length(24.9, 1.0, SPEC.lengths) == 22.0
     with pytest.raises(SurgeryError, match="no stock length"):
         auto_length(6.5, 1.0, SPEC.lengths, "screw lunate-1")
-
-
-def test_segment_distances_match_a_dense_sampling():
-    rng = np.random.default_rng(3)
-    p0, p1, q0, q1 = (rng.normal(size=(40, 3)) * 5 for _ in range(4))
-    t = np.linspace(0, 1, 401)
-    for i in range(40):
-        a = p0[i] + np.outer(t, p1[i] - p0[i])
-        b = q0[i] + np.outer(t, q1[i] - q0[i])
-        brute = np.min(np.linalg.norm(a[:, None] - b[None], axis=2))
-        got = segment_distances(p0[i : i + 1], p1[i : i + 1], q0[i : i + 1], q1[i : i + 1])[0]
-        assert got <= brute + 1e-9 and got == pytest.approx(brute, abs=0.05)
 
 
 def test_a_shaft_grazing_a_bone_outside_the_fusion_is_refused():

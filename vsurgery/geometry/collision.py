@@ -10,7 +10,8 @@ vertices of each surface that lie inside the other: exact to the mesh resolution
 
 `closest_points` answers many point queries against one surface at once (joint gaps,
 cartilage thickness), exactly, measuring only the faces that trees of vertices and face
-centres cannot rule out.
+centres cannot rule out; `segment_distances` the closest approach of many pairs of
+segments (screw shafts).
 """
 
 from __future__ import annotations
@@ -245,6 +246,30 @@ def closest_points(
     distance[chosen[keep]] = gap[first][keep]
     triangle[chosen[keep]] = faces[first][keep]
     return ClosestPoints(nearest, distance, triangle)
+
+
+def segment_distances(
+    p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1: np.ndarray
+) -> np.ndarray:
+    """Return the minimum distances between segments p0-p1 (k, 3) and q0-q1 (k, 3), mm
+    (the closest-point construction of Ericson, Real-Time Collision Detection, 5.1.9)."""
+    d1, d2, r = p1 - p0, q1 - q0, p0 - q0
+    a = np.einsum("ij,ij->i", d1, d1)
+    e = np.einsum("ij,ij->i", d2, d2)
+    f = np.einsum("ij,ij->i", d2, r)
+    c = np.einsum("ij,ij->i", d1, r)
+    b = np.einsum("ij,ij->i", d1, d2)
+    denom = a * e - b * b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(denom > 1e-12, np.clip((b * f - c * e) / denom, 0.0, 1.0), 0.0)
+        t = (b * s + f) / e
+        s = np.where(
+            t < 0.0,
+            np.clip(-c / a, 0.0, 1.0),
+            np.where(t > 1.0, np.clip((b - c) / a, 0.0, 1.0), s),
+        )
+    t = np.clip(t, 0.0, 1.0)
+    return np.linalg.norm(p0 + d1 * s[:, None] - (q0 + d2 * t[:, None]), axis=1)
 
 
 def signed_distance(

@@ -41,9 +41,9 @@ from scipy.spatial import cKDTree
 from vsurgery.errors import InputError
 from vsurgery.fe.elements import element_type
 from vsurgery.fe.meshes import element_volumes
+from vsurgery.geometry.rays import bone_paths
 from vsurgery.report.sections import element_centres, section_stress
 from vsurgery.solvers.solution import Solution, von_mises
-from vsurgery.surgery.trajectory import bone_paths
 
 SCHEMA_VERSION = 1
 #: A load share is plausible within this many percentage points of the literature's.

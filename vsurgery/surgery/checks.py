@@ -8,7 +8,7 @@ plate that stands off the bone, impingement in extension). ``info`` rows give co
 
 Distances and overlaps come from python-fcl (`vsurgery.geometry.collision`) on the
 surfaces after surgery; screw purchase and far-cortex distances from exact ray crossings
-(`vsurgery.surgery.trajectory`) of the bones' pre-operative surfaces where they are now
+(`vsurgery.geometry.rays`) of the bones' pre-operative surfaces where they are now
 (the drill holes would hide the bone a screw sits in). Every quantity is geometric, so the
 table does not change under a rigid motion of the whole construct.
 """
@@ -31,12 +31,13 @@ from vsurgery.geometry.collision import (
     proximity,
 )
 from vsurgery.geometry.heightmap import height_map, square_grid
+from vsurgery.geometry.rays import bone_paths
 from vsurgery.plugins.types import Parameter
 from vsurgery.surgery.cartilage import overlap_fractions
 from vsurgery.surgery.construct import Construct
 from vsurgery.surgery.impingement import sweep_extension
 from vsurgery.surgery.implant import FLUSH_CLOSING_MM, Implant
-from vsurgery.surgery.trajectory import bone_paths, purchase
+from vsurgery.surgery.trajectory import purchase
 
 PASS, WARN, FAIL, INFO = "pass", "warn", "fail", "info"
 #: Spacing of the height maps that measure a plate's protrusion, mm.

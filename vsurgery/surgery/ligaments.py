@@ -31,8 +31,8 @@ import trimesh
 from scipy.spatial import cKDTree
 
 from vsurgery.errors import AnatomyError
+from vsurgery.geometry.rays import bone_paths
 from vsurgery.geometry.transforms import apply, unit
-from vsurgery.surgery.trajectory import bone_paths
 
 #: A straight line inside bone over less than this is a graze, not a crossing, mm.
 GRAZE_MM = 0.3
@@ -302,7 +302,7 @@ def bone_crossings(
     Inside the `attached` bones (the two it inserts on), the first and last `leave` mm of
     the path do not count: there the fibres leave their insertion area, whose centre lies
     a little under a convex surface. Exact to the surface meshes (ray crossings,
-    `vsurgery.surgery.trajectory.bone_paths`); only bones whose bounding box meets a
+    `vsurgery.geometry.rays.bone_paths`); only bones whose bounding box meets a
     segment's are cast against.
     """
     total: dict[str, float] = {}

@@ -20,11 +20,11 @@ import trimesh
 from vsurgery.errors import InputError
 from vsurgery.geometry.boolean import staged_difference
 from vsurgery.geometry.collision import Collider, intersects, signed_distance
+from vsurgery.geometry.rays import bone_paths
 from vsurgery.plugins.registry import Registry
 from vsurgery.plugins.types import ImplantFamily
 from vsurgery.surgery.construct import Construct
 from vsurgery.surgery.implant import Implant, Placement
-from vsurgery.surgery.trajectory import bone_paths
 
 
 def place_implant(

@@ -23,6 +23,7 @@ import numpy as np
 import trimesh
 
 from vsurgery.errors import SurgeryError
+from vsurgery.geometry.collision import segment_distances
 from vsurgery.geometry.transforms import cone_directions
 from vsurgery.surgery.implant import (
     Placement,
@@ -32,13 +33,7 @@ from vsurgery.surgery.implant import (
     screw_axis,
     screw_choice,
 )
-from vsurgery.surgery.trajectory import (
-    Aim,
-    ScrewSpec,
-    screw_options,
-    segment_distances,
-    size_screw,
-)
+from vsurgery.surgery.trajectory import Aim, ScrewSpec, screw_options, size_screw
 
 #: Directions tried in each hole's cone: the nominal axis and rings of 12 (37 in all).
 CONE_RINGS = 3

@@ -49,11 +49,12 @@ import trimesh
 from vsurgery.errors import SurgeryError
 from vsurgery.geometry.collision import Collider, intersects, proximity
 from vsurgery.geometry.heightmap import HeightMap, height_map, square_grid
+from vsurgery.geometry.rays import bone_paths
 from vsurgery.geometry.transforms import apply, frame_from_normal, rotation_about, tilted, unit
 from vsurgery.surgery.impingement import extension_axis
 from vsurgery.surgery.implant import Implant, Placement, Reamer, ScrewChoice
 from vsurgery.surgery.screw_set import Hole, choose_screw_set, fit_screws
-from vsurgery.surgery.trajectory import bone_paths, purchase
+from vsurgery.surgery.trajectory import purchase
 from vsurgery_fca_plates.screws import (
     CIRCLE_SEGMENTS,
     CONE_DEG,

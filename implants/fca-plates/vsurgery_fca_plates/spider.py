@@ -56,10 +56,11 @@ from scipy.spatial import cKDTree
 
 from vsurgery.errors import SurgeryError
 from vsurgery.geometry.heightmap import HeightMap, height_map, square_grid
+from vsurgery.geometry.rays import first_crossings
 from vsurgery.geometry.transforms import cone_directions, frame_from_normal
 from vsurgery.surgery.implant import FLUSH_CLOSING_MM, Implant, Placement, Reamer, ScrewChoice
 from vsurgery.surgery.screw_set import CONE_RINGS, Hole, choose_screw_set, fit_screws
-from vsurgery.surgery.trajectory import ScrewSpec, first_crossings
+from vsurgery.surgery.trajectory import ScrewSpec
 from vsurgery_fca_plates.screws import (
     CONE_DEG,
     HEAD_DIAMETER,
