@@ -18,6 +18,7 @@ import numpy as np
 
 from vsurgery.errors import InputError, SurgeryError
 from vsurgery.geometry.collision import Collider, penetration_depth
+from vsurgery.geometry.fitting import sphere_centre
 from vsurgery.geometry.transforms import apply, rotation_about, unit
 from vsurgery.surgery.cartilage import refitted
 from vsurgery.surgery.construct import Construct
@@ -88,8 +89,6 @@ def default_pivot(construct: Construct, bone: str, relative_to: str) -> np.ndarr
     sphere fitted to `relative_to`'s surface of their joint (the lunate glides on the head
     of the capitate, as the surgeon reduces it), or `bone`'s centre of volume when the two
     share no joint."""
-    from vsurgery.surgery.impingement import sphere_centre
-
     joint = next(
         (j for j in construct.anatomy.joints if set(j.bones) == {bone, relative_to}), None
     )

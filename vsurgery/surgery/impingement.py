@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from vsurgery.geometry.collision import Collider, intersects
+from vsurgery.geometry.fitting import sphere_centre
 from vsurgery.geometry.transforms import apply, rotation_about
 from vsurgery.surgery.alignment import plane_normal
 from vsurgery.surgery.construct import Construct
@@ -41,15 +42,6 @@ class Sweep:
     implant_part: str | None
     bone_contact_deg: float | None
     bone_part: str | None
-
-
-def sphere_centre(points: np.ndarray) -> tuple[np.ndarray, float]:
-    """Return the centre (3,) mm and radius (mm) of the least-squares sphere through
-    `points` (n, 3) mm (the algebraic fit: |p|^2 = 2 c.p + r^2 - |c|^2)."""
-    a = np.column_stack([2.0 * points, np.ones(len(points))])
-    solution, *_ = np.linalg.lstsq(a, np.einsum("ij,ij->i", points, points), rcond=None)
-    centre = solution[:3]
-    return centre, float(np.sqrt(solution[3] + centre @ centre))
 
 
 def extension_axis(construct: Construct) -> tuple[np.ndarray, np.ndarray] | None:
