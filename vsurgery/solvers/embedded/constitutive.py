@@ -70,14 +70,3 @@ def saint_venant_kirchhoff(
         np.einsum("mik,mjl->mijkl", b, b) + np.einsum("mil,mjk->mijkl", b, b)
     )
     return tau, c
-
-
-def von_mises(stress: np.ndarray) -> np.ndarray:
-    """Return the von Mises stress (...,), MPa, of Cauchy stresses (..., 3, 3), MPa."""
-    s = stress - np.trace(stress, axis1=-2, axis2=-1)[..., None, None] / 3 * _I
-    return np.sqrt(1.5 * np.einsum("...ij,...ij->...", s, s))
-
-
-def principal(stress: np.ndarray) -> np.ndarray:
-    """Return the principal stresses (..., 3), MPa, largest first, of (..., 3, 3)."""
-    return np.linalg.eigvalsh(stress)[..., ::-1]
