@@ -23,7 +23,7 @@ import numpy as np
 import trimesh
 from scipy.spatial import cKDTree
 
-Transform = np.ndarray  # (4, 4) float, homogeneous rigid transform, mm
+from vsurgery.geometry.transforms import RigidTransform
 
 
 @dataclass(frozen=True)
@@ -60,7 +60,7 @@ class Collider:
             mesh._vsurgery_collider = found
         return found
 
-    def placed(self, transform: Transform | None = None) -> fcl.CollisionObject:
+    def placed(self, transform: RigidTransform | None = None) -> fcl.CollisionObject:
         """Return an FCL object of this surface moved by `transform` (identity if None)."""
         if transform is None:
             return fcl.CollisionObject(self._bvh, fcl.Transform())
@@ -68,7 +68,7 @@ class Collider:
             self._bvh, fcl.Transform(np.asarray(transform[:3, :3]), np.asarray(transform[:3, 3]))
         )
 
-    def vertices(self, transform: Transform | None = None) -> np.ndarray:
+    def vertices(self, transform: RigidTransform | None = None) -> np.ndarray:
         """Return the surface's vertices moved by `transform`, (n, 3) float, mm."""
         if transform is None:
             return np.asarray(self.mesh.vertices)
@@ -78,8 +78,8 @@ class Collider:
 def intersects(
     a: Collider,
     b: Collider,
-    transform_a: Transform | None = None,
-    transform_b: Transform | None = None,
+    transform_a: RigidTransform | None = None,
+    transform_b: RigidTransform | None = None,
 ) -> bool:
     """Return whether the surfaces of `a` and `b` intersect (touch or cross)."""
     request = fcl.CollisionRequest(num_max_contacts=1, enable_contact=False)
@@ -112,8 +112,8 @@ def cylinder_intersects(
 def proximity(
     a: Collider,
     b: Collider,
-    transform_a: Transform | None = None,
-    transform_b: Transform | None = None,
+    transform_a: RigidTransform | None = None,
+    transform_b: RigidTransform | None = None,
 ) -> Proximity:
     """Return the minimum distance between the surfaces of `a` and `b` and where it is."""
     request = fcl.DistanceRequest(enable_nearest_points=True)
@@ -354,8 +354,8 @@ def depth_inside(points: np.ndarray, container: trimesh.Trimesh) -> np.ndarray:
 def penetration_depth(
     a: Collider,
     b: Collider,
-    transform_a: Transform | None = None,
-    transform_b: Transform | None = None,
+    transform_a: RigidTransform | None = None,
+    transform_b: RigidTransform | None = None,
 ) -> float:
     """Return how far two closed surfaces overlap, mm: the deepest vertex of either inside the
     other (0 when they are apart or only touch).

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-Transform = np.ndarray  # (4, 4) float, homogeneous rigid transform, mm
+RigidTransform = np.ndarray  # (4, 4) float, homogeneous rigid transform, mm
 
 
 def unit(vector: np.ndarray) -> np.ndarray:
@@ -34,7 +34,9 @@ def rotation_matrix(axis: np.ndarray, angle_deg: float) -> np.ndarray:
     return np.eye(3) + np.sin(angle) * cross + (1.0 - np.cos(angle)) * cross @ cross
 
 
-def rigid(rotation: np.ndarray | None = None, translation: np.ndarray | None = None) -> Transform:
+def rigid(
+    rotation: np.ndarray | None = None, translation: np.ndarray | None = None
+) -> RigidTransform:
     """Return the (4, 4) transform x -> rotation @ x + translation."""
     transform = np.eye(4)
     if rotation is not None:
@@ -44,7 +46,7 @@ def rigid(rotation: np.ndarray | None = None, translation: np.ndarray | None = N
     return transform
 
 
-def rotation_about(axis: np.ndarray, angle_deg: float, pivot: np.ndarray) -> Transform:
+def rotation_about(axis: np.ndarray, angle_deg: float, pivot: np.ndarray) -> RigidTransform:
     """Return the (4, 4) rotation by `angle_deg` about the line through `pivot` (mm) along
     `axis`."""
     rotation = rotation_matrix(axis, angle_deg)
@@ -52,7 +54,7 @@ def rotation_about(axis: np.ndarray, angle_deg: float, pivot: np.ndarray) -> Tra
     return rigid(rotation, pivot - rotation @ pivot)
 
 
-def apply(transform: Transform, points: np.ndarray) -> np.ndarray:
+def apply(transform: RigidTransform, points: np.ndarray) -> np.ndarray:
     """Return `points` (n, 3) moved by `transform`."""
     points = np.asarray(points, dtype=np.float64)
     return points @ transform[:3, :3].T + transform[:3, 3]
