@@ -4,8 +4,9 @@ On each bone of a pair, the *joint surface* is the patch of faces whose centre l
 `max_gap` mm of the other bone, whose outward normal faces the other bone's surface there
 (normals opposed within `max_angle`), and whose nearest point on the other bone lies in
 front of it (within `max_angle` of its normal). These are the faces that carry cartilage
-and contact. The *gap map* is the signed distance from each patch face's centre to the
-other bone, mm: positive across a joint space, negative where the bones overlap.
+and contact. The *gap map* is the gap from each patch face's centre to the other
+bone, mm: positive across a joint space, negative where the bones overlap (a signed
+distance to the other bone, negated).
 
 Each query is a vectorised nearest-point search of one bone's face centres against the
 other bone (`vsurgery.geometry.collision.closest_points`), after an axis-aligned box test
@@ -44,7 +45,8 @@ class JointSurface:
     """The joint-surface patch on one bone of a joint.
 
     faces : (k,) int - indices of the bone's faces in the patch, ascending.
-    gap : (k,) float, mm - signed distance from each face's centre to the other bone.
+    gap : (k,) float, mm - gap from each face's centre to the other bone, negative where
+        it lies inside it.
     area : mm^2 - the patch's area.
     """
 

@@ -275,9 +275,9 @@ def segment_distances(
 def signed_distance(
     surface: trimesh.Trimesh, points: np.ndarray, max_distance: float = np.inf
 ) -> np.ndarray:
-    """Return the signed distance of `points` (n, 3) mm to a closed surface, (n,) mm:
-    positive inside, negative outside; NaN for points farther than `max_distance` mm from
-    it (inside or out: they are not measured, which is what makes a limit cheaper).
+    """Return the signed distance of `points` (n, 3) mm to a closed surface, (n,) mm,
+    positive inside (`vsurgery.geometry`); NaN for points farther than `max_distance` mm
+    from it (inside or out: they are not measured, which is what makes a limit cheaper).
 
     The nearest point comes from `closest_points`, its sign from the angle-weighted pseudo-
     normal of the face, edge or vertex it lies on, which is exact for a closed manifold

@@ -1,10 +1,12 @@
 """Turn surfaces into distance fields and fields back into surfaces.
 
-`signed_distance` samples the distance to a closed surface, positive outside, clipped to a
-band: exact within it (nearest faces), the sign from a filled voxelisation further out.
-`surface_from_field` extracts a level set by marching cubes (scikit-image), smooths it
-without shrinking (Taubin's lambda-mu filter) and decimates it to a target edge length
-(quadric decimation, fast-simplification): one closed, outward surface in mm.
+`banded_signed_distance` samples the signed distance to a closed surface everywhere,
+clipped to a band: exact within it (nearest faces), the sign from a filled voxelisation
+further out (`vsurgery.geometry.collision.signed_distance` is the exact one, and measures
+nothing beyond its limit). `surface_from_field` extracts a level set by marching cubes
+(scikit-image), smooths it without shrinking (Taubin's lambda-mu filter) and decimates it
+to a target edge length (quadric decimation, fast-simplification): one closed, outward
+surface in mm. Both are signed as `vsurgery.geometry` says: positive inside.
 """
 
 from __future__ import annotations
@@ -15,9 +17,9 @@ import trimesh
 from vsurgery.geometry.collision import closest_points
 
 
-def signed_distance(mesh: trimesh.Trimesh, points: np.ndarray, band: float) -> np.ndarray:
+def banded_signed_distance(mesh: trimesh.Trimesh, points: np.ndarray, band: float) -> np.ndarray:
     """Return the signed distance from `points` (n, 3) mm to a closed `mesh`, (n,) mm,
-    positive outside, clipped to [-band, band].
+    positive inside, clipped to [-band, band].
 
     Within two voxels of the surface the sign comes from the nearest face's normal; further
     away, from a filled voxelisation of the solid at a pitch of a quarter of the band (at
@@ -36,7 +38,7 @@ def signed_distance(mesh: trimesh.Trimesh, points: np.ndarray, band: float) -> n
         normal = np.asarray(mesh.face_normals)[near.triangle[found]]
         outward = np.einsum("ij,ij->i", points[found] - near.points[found], normal)
         inside[found] = outward < 0
-    return np.where(inside, -distance, distance)
+    return np.where(inside, distance, -distance)
 
 
 def surface_from_field(
@@ -48,15 +50,17 @@ def surface_from_field(
     target_edge: float | None = None,
 ) -> trimesh.Trimesh:
     """Return the closed, outward surface where `field` (nx, ny, nz) equals `level`, the
-    solid being where it is below, in mm.
+    solid being where it is above, in mm.
 
     `origin` (3,) mm is the position of sample [0, 0, 0] and `spacing` the sample pitch,
-    mm. The field must be above `level` on its border (pad it), so the surface closes.
+    mm. The field must be below `level` on its border (pad it), so the surface closes.
     `smoothing` Taubin iterations (shrink and inflate pairs); `target_edge` mm decimates
     to about that mean edge.
     """
     from skimage.measure import marching_cubes
 
+    # Marching cubes takes the solid below the level: turn the field over.
+    field, level = -np.asarray(field), -level
     # A sample exactly at the level puts several cube vertices on one point, which merge
     # into zero-area, non-manifold faces: nudge such samples off it.
     field = np.where(np.abs(field - level) < 1e-6 * spacing, level + 1e-6 * spacing, field)

@@ -55,7 +55,7 @@ def cancellous_core(
     distance[near] = cKDTree(vertices).query(samples[near])[0]
     if distance.max() <= depth:
         return None
-    core = surface_from_field(-distance.reshape(shape), low, pitch, level=-depth, smoothing=0)
+    core = surface_from_field(distance.reshape(shape), low, pitch, level=depth, smoothing=0)
     pieces = [p for p in core.split(only_watertight=False) if abs(p.volume) >= MIN_CORE_MM3]
     if not pieces:
         return None

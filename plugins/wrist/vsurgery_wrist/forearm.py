@@ -26,6 +26,11 @@ solids sampled on a grid in the anatomical frame, extracted by marching cubes, s
 Sizes (defaults in `ForearmShape`, mm and degrees) are those of an adult wrist in the
 literature, each cited where it is set; the carpus decides the rest. The result is a model,
 not a CT: say so wherever it is used.
+
+The implicit solids here are written negative inside, as the distance-function literature
+writes its primitives (Quilez), the opposite of `vsurgery.geometry`'s signed distances: a
+bone's signed distance is turned over where it carves a solid (`_carving`), and the whole
+field where it is extracted (`_extract`).
 """
 
 from __future__ import annotations
@@ -41,7 +46,7 @@ from scipy.spatial import ConvexHull
 from vsurgery.anatomy.frame import AnatomicalFrame
 from vsurgery.anatomy.repair import keep_largest_piece
 from vsurgery.errors import AnatomyError
-from vsurgery.geometry.fields import signed_distance, surface_from_field
+from vsurgery.geometry.fields import banded_signed_distance, surface_from_field
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -169,7 +174,7 @@ def _carving(
     for mesh in bones.values():
         if np.any(mesh.bounds[0] > hi) or np.any(mesh.bounds[1] < lo):
             continue
-        carved = gap - signed_distance(mesh, points[live], band)
+        carved = gap + banded_signed_distance(mesh, points[live], band)
         field[live] = _smooth_max(field[live], carved, rounding)
     return field
 
@@ -178,7 +183,7 @@ def _extract(
     field: np.ndarray, grid: _Grid, frame: AnatomicalFrame, shape: ForearmShape, name: str
 ):
     local = surface_from_field(
-        field.reshape(grid.shape), grid.lo, grid.spacing, target_edge=shape.target_edge_mm
+        -field.reshape(grid.shape), grid.lo, grid.spacing, target_edge=shape.target_edge_mm
     )
     mesh = trimesh.Trimesh(frame.to_global(local.vertices), local.faces, process=False)
     mesh, _ = keep_largest_piece(mesh)
