@@ -10,7 +10,8 @@ vertices of each surface that lie inside the other: exact to the mesh resolution
 
 `closest_points` answers many point queries against one surface at once (joint gaps,
 cartilage thickness), exactly, measuring only the faces that trees of vertices and face
-centres cannot rule out.
+centres cannot rule out; `segment_distances` the closest approach of many pairs of
+segments (screw shafts).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import numpy as np
 import trimesh
 from scipy.spatial import cKDTree
 
-Transform = np.ndarray  # (4, 4) float, homogeneous rigid transform, mm
+from vsurgery.geometry.transforms import RigidTransform
 
 
 @dataclass(frozen=True)
@@ -59,7 +60,7 @@ class Collider:
             mesh._vsurgery_collider = found
         return found
 
-    def placed(self, transform: Transform | None = None) -> fcl.CollisionObject:
+    def placed(self, transform: RigidTransform | None = None) -> fcl.CollisionObject:
         """Return an FCL object of this surface moved by `transform` (identity if None)."""
         if transform is None:
             return fcl.CollisionObject(self._bvh, fcl.Transform())
@@ -67,7 +68,7 @@ class Collider:
             self._bvh, fcl.Transform(np.asarray(transform[:3, :3]), np.asarray(transform[:3, 3]))
         )
 
-    def vertices(self, transform: Transform | None = None) -> np.ndarray:
+    def vertices(self, transform: RigidTransform | None = None) -> np.ndarray:
         """Return the surface's vertices moved by `transform`, (n, 3) float, mm."""
         if transform is None:
             return np.asarray(self.mesh.vertices)
@@ -77,8 +78,8 @@ class Collider:
 def intersects(
     a: Collider,
     b: Collider,
-    transform_a: Transform | None = None,
-    transform_b: Transform | None = None,
+    transform_a: RigidTransform | None = None,
+    transform_b: RigidTransform | None = None,
 ) -> bool:
     """Return whether the surfaces of `a` and `b` intersect (touch or cross)."""
     request = fcl.CollisionRequest(num_max_contacts=1, enable_contact=False)
@@ -111,8 +112,8 @@ def cylinder_intersects(
 def proximity(
     a: Collider,
     b: Collider,
-    transform_a: Transform | None = None,
-    transform_b: Transform | None = None,
+    transform_a: RigidTransform | None = None,
+    transform_b: RigidTransform | None = None,
 ) -> Proximity:
     """Return the minimum distance between the surfaces of `a` and `b` and where it is."""
     request = fcl.DistanceRequest(enable_nearest_points=True)
@@ -247,12 +248,36 @@ def closest_points(
     return ClosestPoints(nearest, distance, triangle)
 
 
+def segment_distances(
+    p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1: np.ndarray
+) -> np.ndarray:
+    """Return the minimum distances between segments p0-p1 (k, 3) and q0-q1 (k, 3), mm
+    (the closest-point construction of Ericson, Real-Time Collision Detection, 5.1.9)."""
+    d1, d2, r = p1 - p0, q1 - q0, p0 - q0
+    a = np.einsum("ij,ij->i", d1, d1)
+    e = np.einsum("ij,ij->i", d2, d2)
+    f = np.einsum("ij,ij->i", d2, r)
+    c = np.einsum("ij,ij->i", d1, r)
+    b = np.einsum("ij,ij->i", d1, d2)
+    denom = a * e - b * b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(denom > 1e-12, np.clip((b * f - c * e) / denom, 0.0, 1.0), 0.0)
+        t = (b * s + f) / e
+        s = np.where(
+            t < 0.0,
+            np.clip(-c / a, 0.0, 1.0),
+            np.where(t > 1.0, np.clip((b - c) / a, 0.0, 1.0), s),
+        )
+    t = np.clip(t, 0.0, 1.0)
+    return np.linalg.norm(p0 + d1 * s[:, None] - (q0 + d2 * t[:, None]), axis=1)
+
+
 def signed_distance(
     surface: trimesh.Trimesh, points: np.ndarray, max_distance: float = np.inf
 ) -> np.ndarray:
-    """Return the signed distance of `points` (n, 3) mm to a closed surface, (n,) mm:
-    positive inside, negative outside; NaN for points farther than `max_distance` mm from
-    it (inside or out: they are not measured, which is what makes a limit cheaper).
+    """Return the signed distance of `points` (n, 3) mm to a closed surface, (n,) mm,
+    positive inside (`vsurgery.geometry`); NaN for points farther than `max_distance` mm
+    from it (inside or out: they are not measured, which is what makes a limit cheaper).
 
     The nearest point comes from `closest_points`, its sign from the angle-weighted pseudo-
     normal of the face, edge or vertex it lies on, which is exact for a closed manifold
@@ -329,8 +354,8 @@ def depth_inside(points: np.ndarray, container: trimesh.Trimesh) -> np.ndarray:
 def penetration_depth(
     a: Collider,
     b: Collider,
-    transform_a: Transform | None = None,
-    transform_b: Transform | None = None,
+    transform_a: RigidTransform | None = None,
+    transform_b: RigidTransform | None = None,
 ) -> float:
     """Return how far two closed surfaces overlap, mm: the deepest vertex of either inside the
     other (0 when they are apart or only touch).
