@@ -91,11 +91,6 @@ ENERGY_TOLERANCE = 1e-8
 #: went round a cycle of three iterates, all within the force tolerance, without meeting
 #: the energy criterion.
 DISPLACEMENT_TOLERANCE = 1e-2
-#: Friction coefficients up to this are given a symmetrised tangent by SuperLU (CG on its
-#: kept factorisation); above it the tangent keeps its unsymmetric part (GMRES): on the
-#: dorsal plate's bone contact (mu = 0.37) Newton stalled at 15 times the force tolerance
-#: for 20 iterations with the symmetrised one.
-SYMMETRISED_FRICTION = 0.1
 #: The range of relative residuals a Newton correction after the first is solved to by
 #: an iterative linear solver (`EmbeddedSolve._forcing`).
 LINEAR_RTOL = (1e-6, 1e-3)
@@ -219,14 +214,10 @@ class EmbeddedSolve:
             bodies=self._bodies() if method == "amg-cg" else None,
             frames=self.frames[self.retained] if self.model.transforms else None,
         )
-        # PARDISO takes the unsymmetric tangent of sliding friction; so does SuperLU where
-        # a pair's friction couples strongly to its pressure (its kept factorisation then
-        # preconditions GMRES); the others, and SuperLU under the cartilage's mu = 0.02, a
-        # symmetrised one
-        strong = any(pair.mu > SYMMETRISED_FRICTION for pair in self.contacts)
-        self.symmetric = not (
-            self.linear.method == "pardiso" or (self.linear.method == "splu" and strong)
-        )
+        # PARDISO takes the unsymmetric tangent of sliding friction; the others a
+        # symmetrised one (SuperLU too: its kept factorisation then preconditions CG, and
+        # the friction of cartilage, mu = 0.02, hardly couples to the pressure)
+        self.symmetric = self.linear.method != "pardiso"
         self._say(
             f"linear solver: {self.linear.method} for {n_dof} DOF"
             + ("" if self.symmetric or not self.contacts else ", unsymmetric friction tangent")
