@@ -199,13 +199,13 @@ class EmbeddedSolve:
         self._frames()
         self._equations()
         asked = [s.stabilisation for s in model.steps if s.stabilisation is not None]
-        self._stabilisation_setup(max(asked) if asked else stabilisation)
         # a stabilisation the model asks for is Abaqus's STABILIZE with a factor: kept as
         # asked (its energy bound only a warning) and viscous, springs to where the nodes
         # were at the last converged increment, kept to the step's end, which is then
         # settled at its full load until they carry less than `SETTLED` of it; the
         # solver's own is weakened to its bound and ramped off over the step
         self.viscous = bool(asked)
+        self._stabilisation_setup(max(asked) if asked else stabilisation)
         n_dof = 3 * len(self.retained)
         method = linear_solver if linear_solver != "auto" else choose_method(n_dof)
         self.linear = LinearSolver(
@@ -477,8 +477,13 @@ class EmbeddedSolve:
             self.stab_stiffness[nodes] = factor * mean
         self._say(
             f"stabilisation: body(ies) {', '.join(held.conditional)} are held only by contact "
-            f"or one-way springs; soft springs to ground of {factor:g} x the body's mean "
-            "diagonal stiffness on each of their nodes, ramped down to zero over each step"
+            f"or one-way springs; soft springs of {factor:g} x the body's mean diagonal "
+            "stiffness on each of their nodes, "
+            + (
+                "viscous (to the last converged increment), settled at each step's end"
+                if self.viscous
+                else "to ground, ramped down to zero over each step"
+            )
         )
 
     # -- loads ---------------------------------------------------------------------------
