@@ -903,9 +903,10 @@ class EmbeddedSolve:
                 self._first_correction = (dq, dt)
             self.timer.add("linear solves", t0)
             self.solve_records.append(record)
+            worst = np.abs(self._expand(np.where(free, R, 0.0))).max(axis=1).argmax()
             self._say(
                 f"  iteration {iteration}: force residual {force_error:.3e} N "
-                f"(tolerance {allowed * scale_force:.1e} N)"
+                f"(tolerance {allowed * scale_force:.1e} N, largest in {self._part_at(worst)})"
                 + (
                     f", last correction {correction:.1e} of the increment (largest in "
                     f"{self._part_at(np.abs(self._expand(last_dq)).max(axis=1).argmax())})"
