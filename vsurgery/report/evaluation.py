@@ -375,9 +375,11 @@ def bone_next_to_implant(built, solution: Solution) -> dict[str, Any] | None:
     tree = cKDTree(builder.nodes[np.concatenate([b.nodes for b in implant])])
     best: dict[str, Any] | None = None
     per_bone: dict[str, float] = {}
+    position = builder.nodes + solution.displacement
     for i in bones:
         block = model.blocks[i]
-        centre = element_centres(builder.nodes, block.connectivity, element_type(block.element))
+        kind = element_type(block.element)
+        centre = element_centres(builder.nodes, block.connectivity, kind)
         near = np.flatnonzero(
             tree.query(centre, distance_upper_bound=NEXT_TO_IMPLANT_MM)[0] < np.inf
         )
@@ -392,10 +394,9 @@ def bone_next_to_implant(built, solution: Solution) -> dict[str, Any] | None:
                 "region": block.region,
                 "element": int(block.ids[near[k]]),
                 "von_mises_MPa": float(stress[k]),
-                "position_mm": (
-                    centre[near[k]]
-                    + solution.displacement[block.connectivity[near[k]]].mean(axis=0)
-                ).tolist(),
+                "position_mm": element_centres(
+                    position, block.connectivity[near[k] : near[k] + 1], kind
+                )[0].tolist(),
             }
     if best is None:
         return None

@@ -651,8 +651,7 @@ class EmbeddedSolve:
                     # the step's end in one increment rather than a sliver after this one
                     remaining = step.time - t
                     if remaining < (1 + SLIVER) * dt and remaining <= step.maximum_increment:
-                        dt = remaining
-                    dt = min(dt, remaining)
+                        dt = remaining  # also whenever less than dt is left
                     lam = (t + dt) / step.time
                 if not self.stab_nodes.any():
                     stab = 0.0
