@@ -20,7 +20,11 @@ def test_solve_writes_vtu_and_json_keyed_by_deck_numbers(tmp_path, capsys, solve
         pytest.skip("ccx is not installed")
     out = tmp_path / "out"
     assert main(["solve", str(DATA / "bar-c3d8.inp"), "--solver", solver, "--out", str(out)]) == 0
-    assert f"solved by {solver}" in capsys.readouterr().out
+    captured = capsys.readouterr()
+    assert f"solved by {solver}" in captured.out
+    if solver == "embedded":  # one line an increment as it converges; no Newton detail
+        assert "vsurgery: step 'step-1' increment 1: t = 1 s" in captured.err
+        assert "iteration 1:" not in captured.err
     record = json.loads((out / "solution.json").read_text())
     # bar in tension (the deck's comment): u_x = 0.1 mm at the tip, sigma_xx = 10 MPa
     assert sorted(record["node_print"]["TIP"]["U"]) == ["21", "22", "23", "24"]

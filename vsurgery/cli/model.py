@@ -123,7 +123,7 @@ def construct_of(source: str, registry):
 
 def run(args: argparse.Namespace) -> int:
     """Build the model and write its files; return 0."""
-    from vsurgery.cli import registry_from
+    from vsurgery.cli import registry_from, show_solver_progress
     from vsurgery.errors import SolverError
     from vsurgery.model.build import ModelSettings, build_model
     from vsurgery.model.materials import MaterialLibrary
@@ -153,6 +153,7 @@ def run(args: argparse.Namespace) -> int:
     built = build_model(construct, registry, args.load_case, parameters, settings)
     write_model(built, args.output.path("."), plan)
     if solver is not None:
+        show_solver_progress()
         solution = solver.solve(built.model, registry=registry)
         evaluation = write_solution(
             built, solution, args.output.path("."), ArtefactFilter(rule=args.artefact_filter)

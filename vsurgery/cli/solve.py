@@ -53,7 +53,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Solve the deck and write the solution files; return 0."""
-    from vsurgery.cli import registry_from
+    from vsurgery.cli import registry_from, show_solver_progress
     from vsurgery.errors import SolverError
     from vsurgery.fe.deck import read_deck
     from vsurgery.solvers.solution import write_solution_json, write_solution_vtu
@@ -65,6 +65,7 @@ def run(args: argparse.Namespace) -> int:
     missing = solver.available()
     if missing is not None:
         raise SolverError(f"solver {args.solver!r} cannot run here: {missing}")
+    show_solver_progress()
     solution = solver.solve(model, registry=registry)
     write_solution_vtu(model, solution, args.output.path("solution.vtu"))
     write_solution_json(model, solution, args.output.path("solution.json"))

@@ -88,8 +88,10 @@ class Progress:
     max_share: float = 0.0
 
     def say(self, message: str) -> None:
+        """Log `message`: at INFO, or at DEBUG when it is indented (a Newton iteration's
+        detail under its increment), so that a command shows one line an increment."""
         self.log.append(message)
-        log.info("%s", message)
+        log.log(logging.DEBUG if message.startswith(" ") else logging.INFO, "%s", message)
 
 
 @dataclass(frozen=True)
