@@ -13,6 +13,11 @@ cell data, named in model.json) and ``model.json`` (`vsurgery.model.summary`).
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from vsurgery.model.build import BuiltModel
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -121,13 +126,27 @@ def construct_of(source: str, registry):
     return plan.run(registry), plan.to_dict()
 
 
+def write_solution(built: BuiltModel, solution, folder: Path, artefacts=None) -> dict:
+    """Write solution.vtu, solution.json and evaluation.json of `solution` (of the model
+    `built`) into `folder`; return evaluation.json's data."""
+    from vsurgery.io import write_json
+    from vsurgery.report.evaluation import evaluate
+    from vsurgery.solvers.solution import write_solution_json, write_solution_vtu
+
+    evaluation = evaluate(built, solution, artefacts)
+    write_solution_vtu(built.model, solution, folder / "solution.vtu")
+    write_solution_json(built.model, solution, folder / "solution.json")
+    write_json(folder / "evaluation.json", evaluation)
+    return evaluation
+
+
 def run(args: argparse.Namespace) -> int:
     """Build the model and write its files; return 0."""
     from vsurgery.cli import registry_from
     from vsurgery.errors import SolverError
     from vsurgery.model.build import ModelSettings, build_model
     from vsurgery.model.materials import MaterialLibrary
-    from vsurgery.model.output import write_model, write_solution
+    from vsurgery.model.output import write_model
     from vsurgery.report.evaluation import ArtefactFilter, summary_line
 
     implant = args.implant_mesh_size

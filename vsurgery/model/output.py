@@ -52,16 +52,3 @@ def write_model(built: BuiltModel, folder: Path, source: Mapping[str, Any] | Non
     write_vtu(built.model, folder / "model.vtu", cell_data=codes)
     write_json(folder / "model.json", summary)
     return summary
-
-
-def write_solution(built: BuiltModel, solution, folder: Path, artefacts=None) -> dict:
-    """Write solution.vtu, solution.json and evaluation.json of `solution` (of the model
-    `built`) into `folder`; return evaluation.json's data."""
-    from vsurgery.report.evaluation import evaluate
-    from vsurgery.solvers.solution import write_solution_json, write_solution_vtu
-
-    evaluation = evaluate(built, solution, artefacts)
-    write_solution_vtu(built.model, solution, folder / "solution.vtu")
-    write_solution_json(built.model, solution, folder / "solution.json")
-    write_json(folder / "evaluation.json", evaluation)
-    return evaluation
