@@ -50,9 +50,9 @@ def shipped_wrist() -> None:
 def label_map(size: int = 256, labels: int = 15, spacing: float = 0.3) -> None:
     """15 ellipsoidal bones of 4 to 12 mm semi-axes packed in a 256^3 image, 0.3 mm voxels."""
     import nibabel
+    from vsurgery_wrist.names import BONE_NAMES
 
     from vsurgery.anatomy.label_map import load_label_map
-    from vsurgery.anatomy.names import BONE_NAMES
 
     rng = np.random.default_rng(3)
     volume = np.zeros((size,) * 3, dtype=np.int16)

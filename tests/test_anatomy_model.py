@@ -162,7 +162,7 @@ def test_bones_of_no_known_region_keep_their_order_through_a_change(spheres):
 
 def test_bones_at_one_place_give_no_frame_and_say_why():
     # Once a division by zero: a RuntimeWarning, then a frame of NaN.
-    from vsurgery.anatomy import derive_frame
+    from vsurgery_wrist.frame import derive_frame
 
     centroids = {name: np.zeros(3) for name in ("lunate", "capitate", "trapezium", "hamate")}
     with pytest.raises(AnatomyError, match="the lunate's and the capitate's centres of volume"):

@@ -10,9 +10,8 @@ import numpy as np
 import pytest
 import trimesh
 from vsurgery_wrist import myosim
-
-from vsurgery.anatomy import derive_frame
-from vsurgery.anatomy.names import CARPALS, FOREARM, METACARPALS
+from vsurgery_wrist.frame import derive_frame
+from vsurgery_wrist.names import CARPALS, FOREARM, METACARPALS
 
 REFERENCE = json.loads((Path(__file__).parent / "data" / "myo_sim_reference.json").read_text())
 BONES = {

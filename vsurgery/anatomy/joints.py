@@ -24,10 +24,10 @@ from pathlib import Path
 
 import numpy as np
 import trimesh
+from vsurgery_wrist.names import BONE_NAMES, joint_kind
 
 from vsurgery import cache
 from vsurgery.anatomy.frozen import read_only
-from vsurgery.anatomy.names import BONE_NAMES, CARPALS, DISTAL_ROW, METACARPALS, PROXIMAL_ROW
 from vsurgery.geometry import collision
 from vsurgery.geometry.collision import closest_points
 
@@ -94,26 +94,6 @@ class Joint:
     def other(self, bone: str) -> str:
         """Return the bone across the joint from `bone`."""
         return self.bones[1] if bone == self.bones[0] else self.bones[0]
-
-
-def joint_kind(a: str, b: str) -> str:
-    """Return the kind of joint between bones `a` and `b` (radiocarpal, ulnocarpal,
-    radioulnar, midcarpal, intercarpal, carpometacarpal, intermetacarpal, or other)."""
-    pair = {a, b}
-    if pair == {"radius", "ulna"}:
-        return "radioulnar"
-    for forearm, kind in (("radius", "radiocarpal"), ("ulna", "ulnocarpal")):
-        if forearm in pair and pair - {forearm} <= set(CARPALS):
-            return kind
-    if pair <= set(CARPALS):
-        if len(pair & set(PROXIMAL_ROW)) == 1 and len(pair & set(DISTAL_ROW)) == 1:
-            return "midcarpal"
-        return "intercarpal"
-    if pair <= set(METACARPALS):
-        return "intermetacarpal"
-    if len(pair & set(METACARPALS)) == 1 and len(pair & set(CARPALS)) == 1:
-        return "carpometacarpal"
-    return "other"
 
 
 def _canonical_order(a: str, b: str) -> tuple[str, str]:

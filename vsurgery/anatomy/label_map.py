@@ -22,11 +22,11 @@ from pathlib import Path
 import numpy as np
 import trimesh
 from scipy import ndimage
+from vsurgery_wrist.names import canonical_name
 
 from vsurgery.anatomy.checks import ImportSettings, checked_anatomy
 from vsurgery.anatomy.frame import Side
 from vsurgery.anatomy.model import Anatomy, JointSettings, Note
-from vsurgery.anatomy.names import canonical_name
 from vsurgery.errors import AnatomyError, InputError
 from vsurgery.geometry.fields import decimate, smooth
 from vsurgery.schema import read_text

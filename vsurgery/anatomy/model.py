@@ -25,8 +25,10 @@ from typing import Any
 
 import numpy as np
 import trimesh
+from vsurgery_wrist.frame import derive_frame
+from vsurgery_wrist.names import BONE_NAMES, LONG_BONES
 
-from vsurgery.anatomy.frame import AnatomicalFrame, Side, derive_frame, image_frame
+from vsurgery.anatomy.frame import AnatomicalFrame, Side, image_frame
 from vsurgery.anatomy.frozen import read_only
 from vsurgery.anatomy.joints import (
     MAX_ANGLE_DEG,
@@ -37,7 +39,6 @@ from vsurgery.anatomy.joints import (
     sort_joints,
 )
 from vsurgery.anatomy.landmarks import Landmarks, measure, principal_axes
-from vsurgery.anatomy.names import BONE_NAMES, LONG_BONES
 from vsurgery.errors import AnatomyError
 
 #: What a bone's name looks like: ``lunate``, ``mc3``, ``distal-femur``.

@@ -1,6 +1,6 @@
 """Read a folder of surface files, one bone per file (STL, PLY, OBJ, OFF).
 
-Bones are named from the file names with the synonyms of `vsurgery.anatomy.names`
+Bones are named from the file names with the synonyms of `vsurgery_wrist.names`
 (``Lunate_R.stl``, ``os_capitatum.ply``, ``MC3.obj``, ``third_metacarpal.off``), or from a
 mapping file: ``mapping.json`` / ``mapping.toml`` in the folder, or one given, mapping file
 names to bone names (``{"seg_07.stl": "lunate"}``; a bone name of ``""`` or ``"ignore"``
@@ -17,12 +17,12 @@ from pathlib import Path
 
 import numpy as np
 import trimesh
+from vsurgery_wrist.names import BONE_NAMES, canonical_name
 
 from vsurgery.anatomy.checks import ImportSettings, checked_anatomy
 from vsurgery.anatomy.frame import AnatomicalFrame, Side
 from vsurgery.anatomy.importers import SURFACE_SUFFIXES
 from vsurgery.anatomy.model import Anatomy, JointSettings, Note
-from vsurgery.anatomy.names import BONE_NAMES, canonical_name
 from vsurgery.errors import AnatomyError, InputError
 from vsurgery.plugins.types import Parameter, vector
 from vsurgery.schema import read_json, read_toml

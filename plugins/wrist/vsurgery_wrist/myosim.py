@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from vsurgery.anatomy.names import canonical_name
 from vsurgery.errors import AnatomyError
+from vsurgery_wrist.names import canonical_name
 
 #: The model files, inside the package's ``models`` folder.
 CHAIN_XML = "arm/assets/myoarm_r_chain.xml"

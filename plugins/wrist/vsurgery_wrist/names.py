@@ -84,3 +84,23 @@ def canonical_name(spelling: str) -> str | None:
         if candidate in _ALIASES:
             return _ALIASES[candidate]
     return _metacarpal(content)
+
+
+def joint_kind(a: str, b: str) -> str:
+    """Return the kind of joint between bones `a` and `b` (radiocarpal, ulnocarpal,
+    radioulnar, midcarpal, intercarpal, carpometacarpal, intermetacarpal, or other)."""
+    pair = {a, b}
+    if pair == {"radius", "ulna"}:
+        return "radioulnar"
+    for forearm, kind in (("radius", "radiocarpal"), ("ulna", "ulnocarpal")):
+        if forearm in pair and pair - {forearm} <= set(CARPALS):
+            return kind
+    if pair <= set(CARPALS):
+        if len(pair & set(PROXIMAL_ROW)) == 1 and len(pair & set(DISTAL_ROW)) == 1:
+            return "midcarpal"
+        return "intercarpal"
+    if pair <= set(METACARPALS):
+        return "intermetacarpal"
+    if len(pair & set(METACARPALS)) == 1 and len(pair & set(CARPALS)) == 1:
+        return "carpometacarpal"
+    return "other"

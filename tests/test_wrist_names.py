@@ -1,8 +1,7 @@
 """Bone names: the spellings of segmentation exports map to the canonical names."""
 
 import pytest
-
-from vsurgery.anatomy.names import BONE_NAMES, canonical_name
+from vsurgery_wrist.names import BONE_NAMES, canonical_name
 
 
 @pytest.mark.parametrize(
