@@ -19,6 +19,13 @@ BAD = Path(__file__).parent / "data" / "bad"
 SPHERE_VOLUME = 4 / 3 * np.pi * 5.0**3  # the files' 5 mm spheres (faceted: 3% less)
 
 
+@pytest.fixture
+def registry(installed_registry):
+    """The wrist installed: the built-in importers name the bones as its region does
+    (``Lunate_R``, ``os_capitatum``, ``MC3``) and order them proximal to distal."""
+    return installed_registry
+
+
 def checked(file: str, **settings):
     path = BAD / file
     return check_surface("lunate", read_surface(path), str(path), ImportSettings(**settings))

@@ -21,6 +21,13 @@ SEMI_AXES = np.array([6.0, 4.0, 3.0])  # mm
 VOLUME = 4.0 / 3.0 * np.pi * SEMI_AXES.prod()  # 301.6 mm^3
 
 
+@pytest.fixture
+def registry(installed_registry):
+    """The wrist installed: the built-in importers name the bones as its region does
+    (``Lunate_R``, ``os_capitatum``, ``MC3``) and order them proximal to distal."""
+    return installed_registry
+
+
 def affine() -> np.ndarray:
     transform = np.eye(4)
     rotation = Rotation.from_euler("xyz", [20, -10, 35], degrees=True).as_matrix()

@@ -7,6 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import trimesh
+from vsurgery_wrist.region import WRIST
 
 from vsurgery.anatomy import AnatomicalFrame, Anatomy
 from vsurgery.errors import AnatomyError
@@ -27,9 +28,9 @@ FRAME = AnatomicalFrame(
 
 @pytest.fixture(scope="module")
 def spheres() -> Anatomy:
-    """A 'lunate' at the origin and a 'capitate' 11 mm distal of it."""
+    """A 'lunate' at the origin and a 'capitate' 11 mm distal of it, bones of the wrist."""
     return Anatomy.from_surfaces(
-        {"lunate": sphere([0, 0, 0]), "capitate": sphere([D, 0, 0])}, frame=FRAME
+        {"lunate": sphere([0, 0, 0]), "capitate": sphere([D, 0, 0])}, frame=FRAME, region=WRIST
     )
 
 

@@ -15,6 +15,13 @@ BAD = Path(__file__).parent / "data" / "bad"
 
 
 @pytest.fixture
+def registry(installed_registry):
+    """The wrist installed: the built-in importers name the bones as its region does
+    (``Lunate_R``, ``os_capitatum``, ``MC3``) and order them proximal to distal."""
+    return installed_registry
+
+
+@pytest.fixture
 def folder(tmp_path) -> Path:
     """A lunate and a capitate 1 mm apart, and a trapezium, as STL files."""
     source = tmp_path / "bones"

@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import trimesh
+from vsurgery_wrist.region import WRIST
 
 from vsurgery.anatomy import AnatomicalFrame, Anatomy
 from vsurgery.errors import InputError
@@ -40,7 +41,7 @@ def test_fixed_layers_of_the_shipped_wrist_are_closed_and_of_the_study_thickness
     layers = cartilage_layers(shipped_wrist, FIXED)
     # Two layers per joint of a kind that carries cartilage (intermetacarpal and
     # radioulnar contacts do not).
-    joints = [j for j in shipped_wrist.joints if j.kind in CartilageSpec().kinds]
+    joints = [j for j in shipped_wrist.joints if j.kind in shipped_wrist.region.cartilage_joints]
     assert len(layers) == 2 * len(joints)
     for layer in layers:
         assert layer.mesh.is_watertight and layer.mesh.volume > 0
@@ -82,6 +83,7 @@ def _two_spheres(distance: float) -> Anatomy:
     return Anatomy.from_surfaces(
         {"lunate": sphere.copy(), "capitate": sphere.copy().apply_translation([distance, 0, 0])},
         frame=frame,
+        region=WRIST,
     )
 
 

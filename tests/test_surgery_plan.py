@@ -175,9 +175,10 @@ def test_the_construct_picture_shows_the_fusion_the_implant_and_the_excision(
     fca_constructs, tmp_path
 ):
     from matplotlib.image import imread
+    from vsurgery_wrist.region import BONE_COLOURS
 
     from vsurgery.report.construct import FUSED_COLOURS, draw_construct
-    from vsurgery.report.render import BONE_COLOURS, PART_COLOURS
+    from vsurgery.report.render import PART_COLOURS
 
     def share(image: np.ndarray, colour, tolerance: float = 0.12) -> float:
         """The share of the picture within `tolerance` of `colour` in hue, any shade."""

@@ -41,7 +41,7 @@ def test_the_prebuilt_forearm_is_the_default_synthesis(shipped_wrist):
 
 
 def test_the_prebuilt_joints_are_those_found_anew(shipped_wrist):
-    found = find_joints(shipped_wrist.meshes())  # the default JointSettings
+    found = find_joints(shipped_wrist.meshes(), region=shipped_wrist.region)  # default settings
     assert [j.name for j in found] == [j.name for j in shipped_wrist.joints], REBUILD
     for fresh, stored in zip(found, shipped_wrist.joints, strict=True):
         for a, b in zip(fresh.surfaces, stored.surfaces, strict=True):

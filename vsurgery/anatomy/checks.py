@@ -31,6 +31,7 @@ from vsurgery.anatomy.repair import (
 )
 from vsurgery.errors import AnatomyError, InputError
 from vsurgery.geometry.collision import Collider, intersects, overlap_depth
+from vsurgery.plugins.types import Region
 
 Units = Literal["mm", "m"]
 
@@ -202,10 +203,12 @@ def checked_anatomy(
     log: Iterable[Note] = (),
     require: Iterable[str] = (),
     points: Mapping[str, Mapping[str, np.ndarray]] | None = None,
+    region: Region | None = None,
 ) -> Anatomy:
     """Return the anatomy of `surfaces` (bone name to (mesh, where it came from)) after
     the checks, with every note in its log. `require` names bones that must be present;
-    `frame` (else derived), `points` (extra landmarks) go to `Anatomy.from_surfaces`."""
+    `frame` (else read by the region), `points` (extra landmarks) and `region` go to
+    `Anatomy.from_surfaces`."""
     settings = settings or ImportSettings()
     notes = list(log)
     meshes = {}
@@ -226,4 +229,5 @@ def checked_anatomy(
         joint_settings=joint_settings or JointSettings(),
         metadata={**(metadata or {}), "units": "mm", "input_units": settings.units},
         log=notes,
+        region=region,
     )

@@ -37,10 +37,12 @@ def vsurgery_importers() -> Iterator[Importer]:
         description="a folder of one STL/PLY/OBJ/OFF surface per bone, named by file or mapping",
         load=lazy("vsurgery.anatomy.surface_folder:load_folder"),
         accepts=_is_surface_folder,
+        uses_region=True,
     )
     yield Importer(
         name="label-map",
         description="a NIfTI or NRRD label map with a label table, meshed by marching cubes",
         load=lazy("vsurgery.anatomy.label_map:load_label_map"),
         accepts=_is_label_map,
+        uses_region=True,
     )

@@ -24,12 +24,12 @@ from pathlib import Path
 
 import numpy as np
 import trimesh
-from vsurgery_wrist.names import BONE_NAMES, joint_kind
 
 from vsurgery import cache
 from vsurgery.anatomy.frozen import read_only
 from vsurgery.geometry import collision
 from vsurgery.geometry.collision import closest_points
+from vsurgery.plugins.types import Region
 
 #: Default largest gap across a joint, mm: the joint space (two cartilage layers of 0.7 to
 #: 0.8 mm, Faudot et al.) plus its widening towards the rim of the articular surface.
@@ -62,8 +62,8 @@ class JointSurface:
 
 @dataclass(frozen=True, eq=False, kw_only=True)
 class Joint:
-    """Two bones facing each other: their names in canonical order, the kind of joint
-    (`joint_kind`), and the joint surface on each."""
+    """Two bones facing each other: their names in their region's order, the kind of joint
+    (the region's `Region.joint_kind`), and the joint surface on each."""
 
     bones: tuple[str, str]
     kind: str
@@ -71,7 +71,8 @@ class Joint:
 
     @property
     def name(self) -> str:
-        """``bone_a-bone_b``, proximal (or radial) bone first."""
+        """``bone_a-bone_b``, the first bone first in the region's order (the wrist's:
+        proximal, or radial, first)."""
         return f"{self.bones[0]}-{self.bones[1]}"
 
     @property
@@ -96,9 +97,15 @@ class Joint:
         return self.bones[1] if bone == self.bones[0] else self.bones[0]
 
 
-def _canonical_order(a: str, b: str) -> tuple[str, str]:
-    order = {name: i for i, name in enumerate(BONE_NAMES)}
-    return (a, b) if order.get(a, len(order)) <= order.get(b, len(order)) else (b, a)
+def _ordered(a: str, b: str, region: Region | None) -> tuple[str, str]:
+    """Return bones `a` and `b` in `region`'s order (as given where it does not tell)."""
+    if region is None or region.order(a) <= region.order(b):
+        return a, b
+    return b, a
+
+
+def _kind(a: str, b: str, region: Region | None) -> str:
+    return "other" if region is None else region.joint_kind(a, b)
 
 
 def facing_faces(
@@ -139,9 +146,10 @@ def find_joint(
     max_gap: float = MAX_GAP_MM,
     max_angle: float = MAX_ANGLE_DEG,
     min_area: float = MIN_AREA_MM2,
+    region: Region | None = None,
 ) -> Joint | None:
-    """Return the joint between bones `a` and `b` (closed surfaces, mm), or None when
-    their surfaces do not face each other over at least `min_area` mm^2 on both."""
+    """Return the joint between bones `a` and `b` (closed surfaces, mm) of `region`, or
+    None when their surfaces do not face each other over at least `min_area` mm^2 on both."""
     lo = np.maximum(mesh_a.bounds[0], mesh_b.bounds[0])
     hi = np.minimum(mesh_a.bounds[1], mesh_b.bounds[1])
     if np.any(lo - hi > max_gap):
@@ -153,10 +161,10 @@ def find_joint(
         if area < min_area:
             return None
         surfaces[name] = JointSurface(bone=name, faces=faces, gap=gap, area=area)
-    first, second = _canonical_order(a, b)
+    first, second = _ordered(a, b, region)
     return Joint(
         bones=(first, second),
-        kind=joint_kind(first, second),
+        kind=_kind(first, second, region),
         surfaces=(surfaces[first], surfaces[second]),
     )
 
@@ -167,16 +175,17 @@ def find_joints(
     max_gap: float = MAX_GAP_MM,
     max_angle: float = MAX_ANGLE_DEG,
     min_area: float = MIN_AREA_MM2,
+    region: Region | None = None,
 ) -> tuple[Joint, ...]:
-    """Return the joints among `meshes` (bone name to closed surface, mm), in canonical
-    order. `pairs` limits the search to those pairs of bones (default: every pair)."""
+    """Return the joints among `meshes` (bone name to closed surface, mm) of `region`, in
+    its order. `pairs` limits the search to those pairs of bones (default: every pair)."""
     if pairs is None:
         pairs = list(combinations(meshes, 2))
     pairs = sorted(tuple(sorted(p)) for p in pairs)
     names = sorted({n for p in pairs for n in p})
     key = cache.content_key(
         [
-            repr((pairs, max_gap, max_angle, min_area)),
+            repr((pairs, max_gap, max_angle, min_area, [_ordered(*p, region) for p in pairs])),
             *(Path(m.__file__).read_bytes() for m in (collision, _this_module())),
             *(
                 a
@@ -188,11 +197,12 @@ def find_joints(
 
     def compute() -> dict[str, np.ndarray]:
         found = [
-            find_joint(a, meshes[a], b, meshes[b], max_gap, max_angle, min_area) for a, b in pairs
+            find_joint(a, meshes[a], b, meshes[b], max_gap, max_angle, min_area, region)
+            for a, b in pairs
         ]
         return joints_to_arrays(j for j in found if j is not None)
 
-    return joints_from_arrays(cache.cached_arrays("joints", key, compute), meshes)
+    return joints_from_arrays(cache.cached_arrays("joints", key, compute), meshes, region)
 
 
 def joints_to_arrays(joints: Iterable[Joint]) -> dict[str, np.ndarray]:
@@ -207,10 +217,13 @@ def joints_to_arrays(joints: Iterable[Joint]) -> dict[str, np.ndarray]:
 
 
 def joints_from_arrays(
-    arrays: Mapping[str, np.ndarray], meshes: Mapping[str, trimesh.Trimesh]
+    arrays: Mapping[str, np.ndarray],
+    meshes: Mapping[str, trimesh.Trimesh],
+    region: Region | None = None,
 ) -> tuple[Joint, ...]:
     """Return the joints stored by `joints_to_arrays` among `meshes` (bone name to the
-    surface the face indices refer to, mm), in canonical order; other keys are ignored."""
+    surface the face indices refer to, mm), of `region` (their kinds, their order); other
+    keys are ignored."""
     bones_of: dict[str, set[str]] = {}
     for key in arrays:
         if key.endswith("/faces") and key.count("/") == 2:
@@ -231,8 +244,8 @@ def joints_from_arrays(
             )
             for bone in (a, b)
         )
-        joints.append(Joint(bones=(a, b), kind=joint_kind(a, b), surfaces=surfaces))
-    return sort_joints(joints)
+        joints.append(Joint(bones=(a, b), kind=_kind(a, b, region), surfaces=surfaces))
+    return sort_joints(joints, region)
 
 
 def _this_module():
@@ -241,11 +254,10 @@ def _this_module():
     return sys.modules[__name__]
 
 
-def sort_joints(joints: Sequence[Joint]) -> tuple[Joint, ...]:
-    """Return `joints` ordered by their bones' canonical order."""
-    order = {name: i for i, name in enumerate(BONE_NAMES)}
-    return tuple(
-        sorted(
-            joints, key=lambda j: (order.get(j.bones[0], 99), order.get(j.bones[1], 99), j.name)
-        )
-    )
+def sort_joints(joints: Sequence[Joint], region: Region | None = None) -> tuple[Joint, ...]:
+    """Return `joints` ordered by their bones' order in `region`, then by name."""
+
+    def order(bone: str) -> int:
+        return 0 if region is None else region.order(bone)
+
+    return tuple(sorted(joints, key=lambda j: (order(j.bones[0]), order(j.bones[1]), j.name)))

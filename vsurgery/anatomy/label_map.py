@@ -22,13 +22,13 @@ from pathlib import Path
 import numpy as np
 import trimesh
 from scipy import ndimage
-from vsurgery_wrist.names import canonical_name
 
 from vsurgery.anatomy.checks import ImportSettings, checked_anatomy
 from vsurgery.anatomy.frame import Side
-from vsurgery.anatomy.model import Anatomy, JointSettings, Note
+from vsurgery.anatomy.model import Anatomy, JointSettings, Note, bone_name
 from vsurgery.errors import AnatomyError, InputError
 from vsurgery.geometry.fields import decimate, smooth
+from vsurgery.plugins.types import Region
 from vsurgery.schema import read_text
 
 #: Default mean edge of the surfaces, mm.
@@ -135,6 +135,7 @@ def load_label_map(
     require: Iterable[str] = (),
     checks: ImportSettings | None = None,
     joint_settings: JointSettings | None = None,
+    region: Region | None = None,
 ) -> Anatomy:
     """Return the anatomy of the labelled bones in the image `source` (see the module)."""
     path = Path(source)
@@ -143,7 +144,7 @@ def load_label_map(
     log: list[Note] = []
     names: dict[int, str] = {}
     for value, label in sorted(table.items()):
-        name = canonical_name(label)
+        name = bone_name(label, region)
         if name is None:
             log.append(Note("warning", f"label {value} ({label!r}) names no bone; not read"))
             continue
@@ -177,6 +178,7 @@ def load_label_map(
         settings=checks or ImportSettings(units=units),  # type: ignore[arg-type]
         side=side,
         joint_settings=joint_settings,
+        region=region,
         metadata={
             "source": str(path),
             "importer": "label-map",

@@ -122,17 +122,20 @@ def shaft_axis(
     return axis if axis @ rough >= 0 else -axis
 
 
-def measure(mesh: trimesh.Trimesh, name: str, distal: np.ndarray | None) -> Landmarks:
+def measure(
+    mesh: trimesh.Trimesh, name: str, distal: np.ndarray | None, shaft: bool = False
+) -> Landmarks:
     """Return the landmarks of bone `name` (closed surface, mm).
 
     `distal` (3,) orients the long axis of a long bone (radius, ulna, metacarpal); pass
-    None for a carpal, which has no long axis.
+    None for a carpal, which has no long axis. `shaft`: the long axis is the shaft's
+    (`shaft_axis`: a forearm bone's wide distal end tilts its principal axis).
     """
     centroid, axes, moments = principal_axes(mesh, name)
     if distal is None:
         return Landmarks(centroid=centroid, inertia_axes=axes, inertia_moments=moments)
     axis = axes[0] if axes[0] @ distal >= 0 else -axes[0]
-    if name in ("radius", "ulna"):
+    if shaft:
         axis = shaft_axis(
             np.asarray(mesh.triangles_center), axis, weights=np.asarray(mesh.area_faces)
         )

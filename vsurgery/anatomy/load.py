@@ -58,11 +58,21 @@ def load_anatomy(
     source: str | Path,
     registry: Registry,
     importer: str | None = None,
+    region: str | None = None,
     **options: Any,
 ) -> Anatomy:
     """Return the anatomy read from `source` by the importer of `registry` that accepts it
-    (or the one called `importer`), with `options` passed to it."""
+    (or the one called `importer`), with `options` passed to it. An importer that names
+    the bones of any region (`Importer.uses_region`) is given the `Region` called `region`,
+    else the registry's default one."""
     chosen = find_importer(source, registry, importer)
+    if chosen.uses_region:
+        options["region"] = registry.region(region) if region else registry.default_region()
+    elif region:
+        raise InputError(
+            f"{source}: the importer {chosen.name!r} names its own region; region "
+            f"{region!r} is not for it"
+        )
     anatomy = chosen.load(source, **options)
     if not isinstance(anatomy, Anatomy):
         raise InputError(

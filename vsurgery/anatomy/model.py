@@ -1,9 +1,10 @@
-"""Hold a patient's (or the shipped) wrist: the immutable `Anatomy` and its `Bone`s.
+"""Hold a patient's bones (or the shipped wrist): the immutable `Anatomy` and its `Bone`s.
 
 An `Anatomy` is named bones, each a closed, outward-oriented triangle surface in mm in one
 frame, with its landmarks; the anatomical frame (distal, radial, dorsal; right or left); the
-joints between the bones; provenance metadata and the import log. Every operation returns a
-new anatomy and leaves the old one as it was::
+joints between the bones; the anatomical region it is (`vsurgery.plugins.types.Region`: its
+bones' order, long bones, joint kinds), provenance metadata and the import log. Every
+operation returns a new anatomy and leaves the old one as it was::
 
     wrist = load_anatomy("wrist", registry)
     lunate = wrist.bone("lunate").landmarks.centroid
@@ -25,8 +26,6 @@ from typing import Any
 
 import numpy as np
 import trimesh
-from vsurgery_wrist.frame import derive_frame
-from vsurgery_wrist.names import BONE_NAMES, LONG_BONES
 
 from vsurgery.anatomy.frame import AnatomicalFrame, Side, image_frame
 from vsurgery.anatomy.frozen import read_only
@@ -40,9 +39,28 @@ from vsurgery.anatomy.joints import (
 )
 from vsurgery.anatomy.landmarks import Landmarks, measure, principal_axes
 from vsurgery.errors import AnatomyError
+from vsurgery.plugins.types import Region
 
 #: What a bone's name looks like: ``lunate``, ``mc3``, ``distal-femur``.
 BONE_NAME = re.compile(r"^[a-z][a-z0-9]*(?:-[a-z0-9]+)*$")
+
+
+def bone_name(spelling: str, region: Region | None) -> str | None:
+    """Return the bone's name that `spelling` (a file's stem, a label) means in `region`
+    (its `Region.name_bone`), or None if it names none. Without a region, or one that
+    names bones as they are spelt: the spelling in lower case with its separators (space,
+    ``_``, ``.``) as ``-``, if that is a bone's name (``Block_A`` is ``block-a``)."""
+    if region is not None and region.name_bone is not None:
+        return region.name_bone(spelling)
+    name = "-".join(w for w in re.split(r"[\s\-_.]+", spelling.strip().lower()) if w)
+    return name if BONE_NAME.match(name) else None
+
+
+def bone_names(region: Region | None) -> str:
+    """Return the names `region` gives its bones, for a message."""
+    if region is None or not region.bones:
+        return "lower-case words joined by '-'"
+    return ", ".join(region.bones)
 
 
 @dataclass(frozen=True)
@@ -127,29 +145,34 @@ class JointSettings:
 
 @dataclass(frozen=True, eq=False, kw_only=True)
 class Anatomy:
-    """Named bones in one frame (mm), the anatomical frame, joints, metadata and log.
+    """Named bones in one frame (mm), the anatomical frame, joints, region, metadata and log.
 
     Build one with `Anatomy.from_surfaces` (an importer does); change it with the methods
-    below, each of which returns a new anatomy.
+    below, each of which returns a new anatomy. `region` (None: a region the core knows
+    nothing of) orders the bones and names the joints' kinds; the metadata's ``region`` is
+    its name.
     """
 
     bones: tuple[Bone, ...]
     frame: AnatomicalFrame
     joints: tuple[Joint, ...] = ()
     joint_settings: JointSettings = JointSettings()
+    region: Region | None = None
     metadata: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
     log: tuple[Note, ...] = ()
 
     def __post_init__(self) -> None:
-        order = {name: i for i, name in enumerate(BONE_NAMES)}
         names = [b.name for b in self.bones]
         duplicated = sorted({n for n in names if names.count(n) > 1})
         if duplicated:
             raise AnatomyError(f"anatomy: bone(s) given twice: {', '.join(duplicated)}")
-        # The wrist's bones in canonical order; others after them as given (stable sort).
-        ordered = sorted(self.bones, key=lambda b: order.get(b.name, len(order)))
-        object.__setattr__(self, "bones", tuple(ordered))
-        object.__setattr__(self, "metadata", MappingProxyType(dict(self.metadata)))
+        metadata = dict(self.metadata)
+        if self.region is not None:
+            # The region's bones in its order; others after them as given (stable sort).
+            ordered = sorted(self.bones, key=lambda b: self.region.order(b.name))
+            object.__setattr__(self, "bones", tuple(ordered))
+            metadata["region"] = self.region.name
+        object.__setattr__(self, "metadata", MappingProxyType(metadata))
         object.__setattr__(self, "log", tuple(self.log))
 
     # -- building ----------------------------------------------------------------------
@@ -165,22 +188,30 @@ class Anatomy:
         log: Iterable[Note] = (),
         points: Mapping[str, Mapping[str, np.ndarray]] | None = None,
         joints: Iterable[Joint] | None = None,
+        region: Region | None = None,
     ) -> Anatomy:
-        """Return the anatomy of checked, closed, outward `surfaces` (name to mesh, mm).
+        """Return the anatomy of checked, closed, outward `surfaces` (name to mesh, mm) of
+        `region`.
 
-        Measures each bone's landmarks, derives the frame (unless `frame` is given; `side`
-        overrides the side read from the bones), and finds the joints. `points` adds named
-        landmark points per bone (a radial styloid an importer knows). `joints`, if given,
-        are the joints among exactly these surfaces found with `joint_settings` (an
-        importer that ships them prebuilt, checked by its tests): they are not searched.
+        Measures each bone's landmarks, reads the frame with the region's `Region.frame`
+        (unless `frame` is given; `side` overrides the side read from the bones), and finds
+        the joints. `points` adds named landmark points per bone (a radial styloid an
+        importer knows). `joints`, if given, are the joints among exactly these surfaces
+        found with `joint_settings` (an importer that ships them prebuilt, checked by its
+        tests): they are not searched.
         """
         raw = {name: principal_axes(mesh, name) for name, mesh in surfaces.items()}
         log = list(log)
+        long_bones = () if region is None else region.long_bones
         if frame is None:
             try:
-                frame = derive_frame(
+                if region is None or region.frame is None:
+                    raise AnatomyError(
+                        "anatomical frame: the anatomy's region reads none from its bones"
+                    )
+                frame = region.frame(
                     {n: r[0] for n, r in raw.items()},
-                    {n: r[1][0] for n, r in raw.items() if n in LONG_BONES},
+                    {n: r[1][0] for n, r in raw.items() if n in long_bones},
                     side=side,
                 )
             except AnatomyError as exc:
@@ -191,7 +222,7 @@ class Anatomy:
         points = points or {}
         bones = []
         for name, mesh in surfaces.items():
-            landmarks = measure(mesh, name, frame.distal if name in LONG_BONES else None)
+            landmarks = _measured(mesh, name, frame, region)
             if name in points:
                 landmarks = landmarks.with_points(**points[name])
             bones.append(
@@ -200,8 +231,9 @@ class Anatomy:
         anatomy = cls(
             bones=tuple(bones),
             frame=frame,
-            joints=() if joints is None else sort_joints(joints),
+            joints=() if joints is None else sort_joints(joints, region),
             joint_settings=joint_settings,
+            region=region,
             metadata=metadata or {},
             log=tuple(log),
         )
@@ -210,7 +242,7 @@ class Anatomy:
     # -- lookups -----------------------------------------------------------------------
     @property
     def names(self) -> tuple[str, ...]:
-        """Bone names in canonical order."""
+        """Bone names in the region's order."""
         return tuple(b.name for b in self.bones)
 
     @property
@@ -275,7 +307,7 @@ class Anatomy:
         """Return the anatomy with bone `name`'s surface replaced by `mesh` (closed, outward,
         mm): landmarks measured anew, extra landmark points kept, joints found anew."""
         old = self.bone(name).landmarks if name in self.names else None
-        landmarks = measure(mesh, name, self.frame.distal if name in LONG_BONES else None)
+        landmarks = _measured(mesh, name, self.frame, self.region)
         if old is not None:
             extra = {k: v for k, v in old.points.items() if k not in landmarks.points}
             landmarks = landmarks.with_points(**extra)
@@ -298,7 +330,7 @@ class Anatomy:
         return self.with_bone(self.bone(name).transformed(transform), note)
 
     def mirrored(self) -> Anatomy:
-        """Return the mirror image of this wrist (a right wrist becomes a left one) in its
+        """Return the mirror image of this anatomy (a right wrist becomes a left one) in its
         sagittal plane: the plane through the frame's origin spanned by distal and dorsal.
 
         Surfaces stay outward, landmarks and joints follow; the frame keeps distal and
@@ -320,11 +352,11 @@ class Anatomy:
             bones=tuple(b._moved(reflection) for b in self.bones),
             frame=frame,
             metadata={**self.metadata, "mirrored": True},
-            log=(*self.log, Note("info", f"mirrored into a {frame.side} wrist")),
+            log=(*self.log, Note("info", f"mirrored into a {frame.side} {self._what}")),
         )
 
     def scaled(self, factor: float) -> Anatomy:
-        """Return this wrist made `factor` times larger about its frame's origin (0.9: a
+        """Return this anatomy made `factor` times larger about its frame's origin (0.9: a
         smaller patient): every length scales, the joint gaps with it; directions,
         landmark axes and the joints' patches are kept (a cohort study's size variant).
         """
@@ -368,7 +400,12 @@ class Anatomy:
         """Return the anatomy with every joint found anew (with `settings` if given)."""
         settings = settings or self.joint_settings
         joints = find_joints(
-            self.meshes(), None, settings.max_gap, settings.max_angle, settings.min_area
+            self.meshes(),
+            None,
+            settings.max_gap,
+            settings.max_angle,
+            settings.min_area,
+            self.region,
         )
         return replace(self, joints=joints, joint_settings=settings)
 
@@ -376,8 +413,22 @@ class Anatomy:
         s = self.joint_settings
         kept = [j for j in self.joints if name not in j.bones]
         pairs = [(name, other) for other in self.names if other != name]
-        found = find_joints(self.meshes(), pairs, s.max_gap, s.max_angle, s.min_area)
-        return replace(self, joints=sort_joints([*kept, *found]))
+        found = find_joints(self.meshes(), pairs, s.max_gap, s.max_angle, s.min_area, self.region)
+        return replace(self, joints=sort_joints([*kept, *found], self.region))
+
+    @property
+    def _what(self) -> str:
+        return "anatomy" if self.region is None else self.region.name
 
     def _logged(self, note: str | None, bone: str) -> tuple[Note, ...]:
         return self.log if note is None else (*self.log, Note("info", note, bone))
+
+
+def _measured(
+    mesh: trimesh.Trimesh, name: str, frame: AnatomicalFrame, region: Region | None
+) -> Landmarks:
+    """Return the landmarks of bone `name`: with a long axis, oriented distally, where
+    `region` says it is a long bone."""
+    if region is None or name not in region.long_bones:
+        return measure(mesh, name, None)
+    return measure(mesh, name, frame.distal, shaft=name in region.shaft_bones)

@@ -1,7 +1,8 @@
 """Read a folder of surface files, one bone per file (STL, PLY, OBJ, OFF).
 
-Bones are named from the file names with the synonyms of `vsurgery_wrist.names`
-(``Lunate_R.stl``, ``os_capitatum.ply``, ``MC3.obj``, ``third_metacarpal.off``), or from a
+Bones are named from the file names by the anatomy's region (`Region.name_bone`: the
+wrist's knows ``Lunate_R.stl``, ``os_capitatum.ply``, ``MC3.obj``, ``third_metacarpal.off``;
+`vsurgery.anatomy.model.bone_name`), or from a
 mapping file: ``mapping.json`` / ``mapping.toml`` in the folder, or one given, mapping file
 names to bone names (``{"seg_07.stl": "lunate"}``; a bone name of ``""`` or ``"ignore"``
 skips the file). A surface file that names no bone is reported in the log, never silently
@@ -17,14 +18,13 @@ from pathlib import Path
 
 import numpy as np
 import trimesh
-from vsurgery_wrist.names import BONE_NAMES, canonical_name
 
 from vsurgery.anatomy.checks import ImportSettings, checked_anatomy
 from vsurgery.anatomy.frame import AnatomicalFrame, Side
 from vsurgery.anatomy.importers import SURFACE_SUFFIXES
-from vsurgery.anatomy.model import Anatomy, JointSettings, Note
+from vsurgery.anatomy.model import Anatomy, JointSettings, Note, bone_name, bone_names
 from vsurgery.errors import AnatomyError, InputError
-from vsurgery.plugins.types import Parameter, vector
+from vsurgery.plugins.types import Parameter, Region, vector
 from vsurgery.schema import read_json, read_toml
 
 MAPPING_FILES = ("mapping.json", "mapping.toml")
@@ -93,8 +93,9 @@ ANATOMY_RECORD = Parameter(
 )
 
 
-def read_mapping(path: Path) -> dict[str, str]:
-    """Return a mapping file's {file name: bone name}, checking the bone names."""
+def read_mapping(path: Path, region: Region | None = None) -> dict[str, str]:
+    """Return a mapping file's {file name: bone name}, checking the bone names against
+    `region`'s."""
     file = (
         read_toml(path, "mapping file")
         if path.suffix == ".toml"
@@ -103,10 +104,10 @@ def read_mapping(path: Path) -> dict[str, str]:
     file.check(MAPPING)
     mapping = {}
     for file_name, bone in file.data.items():
-        name = bone if bone in SKIP else canonical_name(bone)
+        name = bone if bone in SKIP else bone_name(bone, region)
         if name is None:
             raise file.error(
-                f"{bone!r} (for {file_name}) is not a bone; bones are {', '.join(BONE_NAMES)}",
+                f"{bone!r} (for {file_name}) is not a bone; bones are {bone_names(region)}",
                 (file_name,),
             )
         mapping[file_name] = name
@@ -179,28 +180,29 @@ def load_folder(
     require: Iterable[str] = (),
     checks: ImportSettings | None = None,
     joint_settings: JointSettings | None = None,
+    region: Region | None = None,
 ) -> Anatomy:
     """Return the anatomy of the surface files in folder `source` (see the module)."""
     folder = Path(source)
     if not folder.is_dir():
         raise InputError(f"{folder} is not a folder")
     if isinstance(mapping, Mapping):
-        given = {k: (v if v in SKIP else canonical_name(v) or v) for k, v in mapping.items()}
+        given = {k: (v if v in SKIP else bone_name(v, region) or v) for k, v in mapping.items()}
     else:
         path = (
             Path(mapping)
             if mapping
             else next((folder / m for m in MAPPING_FILES if (folder / m).is_file()), None)
         )
-        given = read_mapping(path) if path else {}
-    record = _exported_record(folder) if mapping is None else None
+        given = read_mapping(path, region) if path else {}
+    record = _exported_record(folder, region) if mapping is None else None
     if record is not None:
         given = {bone["file"]: name for name, bone in record["bones"].items()}
     log: list[Note] = []
     chosen: dict[str, Path] = {}
     duplicates: dict[str, list[str]] = {}
     for path in surface_files(folder):
-        name = given[path.name] if path.name in given else canonical_name(path.stem)
+        name = given[path.name] if path.name in given else bone_name(path.stem, region)
         if name in SKIP:
             log.append(Note("info", f"skipped {path.name} as the mapping says"))
             continue
@@ -238,13 +240,14 @@ def load_folder(
         frame=_exported_frame(record) if record and side is None else None,
         points=_exported_points(record) if record else None,
         joint_settings=joint_settings,
+        region=region,
         metadata=metadata,
         log=log,
         require=require,
     )
 
 
-def _exported_record(folder: Path) -> dict | None:
+def _exported_record(folder: Path, region: Region | None) -> dict | None:
     """Return the ``anatomy.json`` that ``vsurgery anatomy import`` wrote here, if any,
     checked against `ANATOMY_RECORD`: its bones named, each with its file in the folder."""
     path = folder / "anatomy.json"
@@ -253,9 +256,9 @@ def _exported_record(folder: Path) -> dict | None:
     record = read_json(path, "import record")
     record.check(ANATOMY_RECORD)
     for name, bone in record.data["bones"].items():
-        if canonical_name(name) != name:
+        if bone_name(name, region) != name:
             raise record.error(
-                f"bones.{name}: not a bone's name; bones are {', '.join(BONE_NAMES)}",
+                f"bones.{name}: not a bone's name; bones are {bone_names(region)}",
                 ("bones", name),
             )
         if not (folder / bone["file"]).is_file():

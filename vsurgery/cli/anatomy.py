@@ -59,7 +59,12 @@ def _source_options(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--labels", metavar="FILE", help="label table of a label map")
     parser.add_argument("--mapping", metavar="FILE", help="file-to-bone mapping of a folder")
-    parser.add_argument("--side", choices=("right", "left"), help="which wrist, if not read")
+    parser.add_argument("--side", choices=("right", "left"), help="which side, if not read")
+    parser.add_argument(
+        "--region",
+        metavar="NAME",
+        help="the region a folder's or label map's bones are of (default: the first installed)",
+    )
     parser.add_argument(
         "--require",
         metavar="BONE",
@@ -85,7 +90,9 @@ def load_from_args(args: argparse.Namespace):  # -> Anatomy, imported lazily
         )
         if value is not None
     }
-    anatomy = load_anatomy(args.source, registry_from(args), importer=args.importer, **options)
+    anatomy = load_anatomy(
+        args.source, registry_from(args), importer=args.importer, region=args.region, **options
+    )
     if args.require:
         anatomy.require(args.require, "--require")
     return anatomy
@@ -106,15 +113,16 @@ def run_import(args: argparse.Namespace) -> int:
 def run_show(args: argparse.Namespace) -> int:
     """Print the bone table and the log, write the picture; return 0."""
     from vsurgery.io import check_output_file
-    from vsurgery.report.render import BONE_COLOURS, Part, render_views
+    from vsurgery.report.render import Part, bone_colour, render_views
 
     check_output_file(args.png, "--png")
     anatomy = load_from_args(args)
     print(bone_table(anatomy))
     for note in anatomy.log:
         print(note)
-    parts = [Part(b.mesh, BONE_COLOURS[b.name], b.name) for b in anatomy]
-    title = f"{anatomy.metadata.get('source', args.source)} ({anatomy.side} wrist)"
+    parts = [Part(b.mesh, bone_colour(anatomy.region, b.name), b.name) for b in anatomy]
+    region = "" if anatomy.region is None else f" {anatomy.region.name}"
+    title = f"{anatomy.metadata.get('source', args.source)} ({anatomy.side}{region})"
     render_views(parts, anatomy.frame, args.png, title=title)
     print(f"picture: {args.png}")
     return 0

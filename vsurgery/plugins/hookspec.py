@@ -30,6 +30,7 @@ from vsurgery.plugins.types import (
     LigamentSet,
     LoadCase,
     MaterialModel,
+    Region,
     Reporter,
     Solver,
     StudyFile,
@@ -38,6 +39,30 @@ from vsurgery.plugins.types import (
 
 PROJECT = "vsurgery"
 hookspec = pluggy.HookspecMarker(PROJECT)
+
+
+@hookspec
+def vsurgery_regions() -> Iterable[Region]:
+    """Yield the anatomical regions (their bones and joints) this plugin provides.
+
+    Called when an anatomy is imported: the importer builds it as one `Region` (the
+    wrist's importer as the wrist; a folder of surfaces or a label map as the region asked
+    for, else the first installed), and everything the core decides by bone or joint, it
+    reads from that region: the bones' order and spellings, which are long bones, how the
+    anatomical frame is read, the kind of each joint and which kinds carry cartilage, the
+    joint the impingement check extends about, the bones' colours in pictures.
+
+    Example::
+
+        @vsurgery.hookimpl
+        def vsurgery_regions():
+            yield Region(name="knee", description="femur, tibia, patella, fibula",
+                         bones=("femur", "patella", "tibia", "fibula"),
+                         long_bones=("femur", "tibia", "fibula"),
+                         joint_kind=lambda a, b: "tibiofemoral"
+                         if {a, b} == {"femur", "tibia"} else "other",
+                         cartilage_joints=("tibiofemoral",))
+    """
 
 
 @hookspec

@@ -31,6 +31,7 @@ from vsurgery.plugins.types import (
     LigamentSet,
     LoadCase,
     MaterialModel,
+    Region,
     Reporter,
     Solver,
     StudyFile,
@@ -41,6 +42,7 @@ D = TypeVar("D", bound=Descriptor)
 
 #: What each descriptor type is called in messages.
 KIND_NAMES: dict[type[Descriptor], str] = {
+    Region: "region",
     Importer: "importer",
     ImplantFamily: "implant",
     LigamentModel: "ligament model",
@@ -72,6 +74,15 @@ class Registry:
         self._entries: dict[type[Descriptor], dict[str, Entry]] = {}
 
     # -- lookups by kind ----------------------------------------------------------------
+    def region(self, name: str) -> Region:
+        """Return the anatomical region called `name`."""
+        return self.get(Region, name)
+
+    def default_region(self) -> Region | None:
+        """Return the region an importer names bones by when it is told none: the first in
+        hook order (a plugin registered later first), or None when none is installed."""
+        return next(iter(self.descriptors(Region)), None)
+
     def importer(self, name: str) -> Importer:
         """Return the importer called `name`."""
         return self.get(Importer, name)

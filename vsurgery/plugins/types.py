@@ -29,6 +29,7 @@ from vsurgery.errors import InputError
 if TYPE_CHECKING:  # the types the callables take and return, never imported at run time
     import numpy as np
 
+    from vsurgery.anatomy.frame import AnatomicalFrame, Side
     from vsurgery.anatomy.joints import Joint
     from vsurgery.anatomy.model import Anatomy
     from vsurgery.fe.model import FEModel
@@ -297,6 +298,35 @@ class Parametrised(Descriptor):
 # parameters (or a material's constants, an importer's options) as keywords; the trailing
 # ``*args: Any, **parameters: Any`` lets a type checker accept any such keywords, as the
 # parameters are declared at run time.
+class NameBone(Protocol):
+    """Return the bone's name that `spelling` means (a file's stem, a label: ``Lunate_R``,
+    ``os_capitatum``, ``MC3``), or None when it names none of the region's bones."""
+
+    def __call__(self, spelling: str, /) -> str | None: ...
+
+
+class KindOfJoint(Protocol):
+    """Return the kind of the joint between bones `a` and `b` (``radiocarpal``,
+    ``midcarpal``), or ``other``."""
+
+    def __call__(self, a: str, b: str, /) -> str: ...
+
+
+class ReadFrame(Protocol):
+    """Return the anatomical frame that the bones' centres of volume `centroids` (3,) mm
+    and long axes `long_axes` (3,) (unit, any sign; the region's `long_bones` present) say,
+    by bone name; `side` overrides the side read from them. Raise `AnatomyError` when the
+    bones present cannot tell a direction, or contradict `side`."""
+
+    def __call__(
+        self,
+        centroids: Mapping[str, np.ndarray],
+        long_axes: Mapping[str, np.ndarray],
+        /,
+        side: Side | None = None,
+    ) -> AnatomicalFrame: ...
+
+
 class LoadAnatomy(Protocol):
     """Read `source` (a path, or a shipped name such as ``wrist``) into an `Anatomy`, with
     the importer's own `options` (``units``, ``side``, ``labels``, ...)."""
@@ -421,6 +451,10 @@ def _accepts_nothing(source: str, /) -> bool:
     return False
 
 
+def _other_joint(a: str, b: str, /) -> str:
+    return "other"
+
+
 def _admits_any(**values: Any) -> None:
     return None
 
@@ -435,16 +469,62 @@ def _unknown_version() -> str:
 
 # -- the descriptors -----------------------------------------------------------------------
 @dataclass(frozen=True, kw_only=True)
+class Region(Descriptor):
+    """An anatomical region (the wrist, a knee): which bones and joints it has, and how the
+    core reads them. An `Anatomy` carries the region it was imported as (its `region`),
+    and every region-specific decision of the core is read from it.
+
+    bones : every bone's name, in the order an anatomy lists its bones and a joint names
+        its two (proximal to distal, say); bones not listed follow, as given
+    name_bone : the bone's name a spelling means (`NameBone`); the built-in importers name
+        files and labels with it. None: a spelling names the bone it spells, lower case
+    long_bones : bones whose long axis is a landmark (`vsurgery.anatomy.landmarks`), and
+        whose axes `frame` is given; `shaft_bones` among them take their shaft's axis
+        (a wide end would tilt the principal axis)
+    frame : reads the anatomical frame from the bones (`ReadFrame`); None, or too few
+        bones: the importer gives the frame, else distal +z, radial +x, dorsal +y is assumed
+    joint_kind : the kind of a joint between two bones (`KindOfJoint`), which its
+        cartilage and pictures go by; ``other`` for every joint by default
+    cartilage_joints : the joint kinds that carry articular cartilage; `thick_cartilage_joints`
+        among them take the thicker of a `CartilageSpec`'s two thicknesses
+    extension_pivot : (fixed bone, moving bone): the joint about whose moving surface the
+        distal bones turn when the impingement check extends them; None: no such check
+    colours : RGB in [0, 1] by bone name, for pictures; other bones are drawn pale
+    """
+
+    bones: tuple[str, ...] = ()
+    name_bone: NameBone | None = field(repr=False, default=None)
+    long_bones: tuple[str, ...] = ()
+    shaft_bones: tuple[str, ...] = ()
+    frame: ReadFrame | None = field(repr=False, default=None)
+    joint_kind: KindOfJoint = field(repr=False, default=_other_joint)
+    cartilage_joints: tuple[str, ...] = ()
+    thick_cartilage_joints: tuple[str, ...] = ()
+    extension_pivot: tuple[str, str] | None = None
+    colours: Mapping[str, tuple[float, float, float]] = field(default_factory=dict)
+
+    def order(self, bone: str) -> int:
+        """Return `bone`'s place in `bones` (past the end for a bone not listed)."""
+        return self.bones.index(bone) if bone in self.bones else len(self.bones)
+
+
+@dataclass(frozen=True, kw_only=True)
 class Importer(Descriptor):
     """Reads segmented bones into an `Anatomy`.
 
     `load(source, **options)` returns the anatomy. `accepts(source)` says whether this
     importer reads `source` (a path or a shipped name), so that ``vsurgery anatomy import
     SOURCE`` can pick the importer without being told.
+
+    An importer that names the bones of any region (a folder of files, a label map) sets
+    `uses_region`: `load_anatomy` then passes it ``region=``, the `Region` asked for (or
+    the registry's default one, `Registry.default_region`; None when none is installed), to
+    name the bones with and to hand to `vsurgery.anatomy.checks.checked_anatomy`.
     """
 
     load: LoadAnatomy = field(repr=False)
     accepts: AcceptsSource = field(repr=False, default=_accepts_nothing)
+    uses_region: bool = False
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -604,6 +684,7 @@ class StudyFile(Descriptor):
 #: The registration hooks and the one descriptor type each yields, in the order `vsurgery
 #: plugins` lists them.
 HOOK_TYPES: dict[str, type[Descriptor]] = {
+    "vsurgery_regions": Region,
     "vsurgery_importers": Importer,
     "vsurgery_implants": ImplantFamily,
     "vsurgery_ligament_models": LigamentModel,

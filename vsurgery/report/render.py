@@ -5,7 +5,7 @@ Any set of parts (bones, cartilage layers, a plate, screws) renders from the vie
 facing that direction, drawn far to near (painter's order) with back faces culled and a
 light from the viewer, through matplotlib's Agg back end (no display needed)::
 
-    parts = [Part(bone.mesh, BONE_COLOURS[bone.name], bone.name) for bone in anatomy]
+    parts = [Part(b.mesh, bone_colour(anatomy.region, b.name), b.name) for b in anatomy]
     render_views(parts, anatomy.frame, "wrist.png", title="shipped wrist")
 
 A part's `face_colours` (m, 3) colours face by face (a joint surface, a stress map); its
@@ -28,6 +28,7 @@ import trimesh
 
 from vsurgery.anatomy.frame import AnatomicalFrame
 from vsurgery.io import atomic_write_bytes
+from vsurgery.plugins.types import Region
 
 Colour = tuple[float, float, float]
 
@@ -41,24 +42,6 @@ VIEWS: dict[str, str] = {
     "proximal": "proximal",
 }
 
-#: A colour per bone: bone-ivory hues by group, so neighbours can be told apart.
-BONE_COLOURS: dict[str, Colour] = {
-    "radius": (0.86, 0.80, 0.66),
-    "ulna": (0.78, 0.74, 0.64),
-    "scaphoid": (0.95, 0.70, 0.45),
-    "lunate": (0.55, 0.75, 0.90),
-    "triquetrum": (0.70, 0.85, 0.55),
-    "pisiform": (0.85, 0.60, 0.80),
-    "trapezium": (0.95, 0.85, 0.45),
-    "trapezoid": (0.60, 0.85, 0.80),
-    "capitate": (0.90, 0.55, 0.55),
-    "hamate": (0.70, 0.65, 0.95),
-    "mc1": (0.88, 0.86, 0.78),
-    "mc2": (0.84, 0.82, 0.74),
-    "mc3": (0.88, 0.86, 0.78),
-    "mc4": (0.84, 0.82, 0.74),
-    "mc5": (0.88, 0.86, 0.78),
-}
 #: Colours of construct parts, for the surgery's pictures: the implants cool and dark
 #: against the bones' warm and pale hues, the cartilage a pale grey-blue no bone shares.
 PART_COLOURS: dict[str, Colour] = {
@@ -68,6 +51,12 @@ PART_COLOURS: dict[str, Colour] = {
     "excised": (0.55, 0.55, 0.58),
     "bone": (0.88, 0.86, 0.78),
 }
+
+
+def bone_colour(region: Region | None, bone: str) -> Colour:
+    """Return `bone`'s colour in `region`'s pictures (`Region.colours`), else bone-ivory."""
+    colours = {} if region is None else region.colours
+    return colours.get(bone, PART_COLOURS["bone"])
 
 
 @dataclass(frozen=True, eq=False)

@@ -92,7 +92,7 @@ def _like(name: str, default: Any) -> Parameter:
     list of text (the joint kinds), or a thickness in mm (the spec checks the values)."""
     if isinstance(default, str):
         return Parameter(name=name, type=str)
-    if isinstance(default, tuple):
+    if isinstance(default, tuple) or default is None:  # None: the region's kinds
         return Parameter(name=name, type=list, each=Parameter(name=name, type=str))
     return Parameter(name=name, unit="mm")
 

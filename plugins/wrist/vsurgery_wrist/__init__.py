@@ -1,10 +1,12 @@
-"""The wrist for vsurgery: the shipped wrist, its ligaments, how its joints are modelled,
-and the load cases of the four-corner arthrodesis study.
+"""The wrist for vsurgery: the wrist as a region (its bones and joints), the shipped wrist,
+its ligaments, how its joints are modelled, and the load cases of the four-corner
+arthrodesis study.
 
 A plugin distribution discovered through the entry-point group ``vsurgery``, as a third
 party would ship one. The hooks here only describe; the work is in the modules
-(`vsurgery_wrist.shipped` for the wrist anatomy, `vsurgery_wrist.ligaments` for its
-ligaments, `vsurgery_wrist.model` for its FE model). Forces are in N, angles in degrees.
+(`vsurgery_wrist.region` for what a wrist has, `vsurgery_wrist.shipped` for the wrist
+anatomy, `vsurgery_wrist.ligaments` for its ligaments, `vsurgery_wrist.model` for its FE
+model). Forces are in N, angles in degrees.
 """
 
 from __future__ import annotations
@@ -20,8 +22,10 @@ from vsurgery.plugins.types import (
     LigamentSet,
     LoadCase,
     Parameter,
+    Region,
     StudyFile,
 )
+from vsurgery_wrist.region import WRIST
 
 #: The names that mean the shipped wrist wherever a SOURCE is expected.
 WRIST_SOURCES = {"wrist": "right", "wrist-right": "right", "wrist-left": "left"}
@@ -50,6 +54,12 @@ LOAD_SHARE_LITERATURE = {
 #: Maximum-strength grip, axial force on each metacarpal along its primary axis, N, already
 #: halved for post-operative strength loss (Faudot et al., arXiv 2201.11475).
 GRIP_FORCES_N = {"mc1": 112.8, "mc2": 60.2, "mc3": 53.2, "mc4": 44.0, "mc5": 38.7}
+
+
+@hookimpl
+def vsurgery_regions() -> Iterator[Region]:
+    """Yield the wrist: its bones and joints as the core reads them (`vsurgery_wrist.region`)."""
+    yield WRIST
 
 
 @hookimpl
@@ -120,7 +130,7 @@ def vsurgery_joint_models() -> Iterator[JointModel]:
         name="wrist-joints",
         description="contact at moving joints, tied CMC and trapezium-trapezoid, TFCC "
         "springs, rigid CMC and radial collateral ligaments, springs after a scaphoidectomy",
-        region="wrist",
+        region=WRIST.name,
         treat=lazy("vsurgery_wrist.model:treat"),
         extras=lazy("vsurgery_wrist.model:extras"),
         load_shares=LOAD_SHARES,
@@ -134,7 +144,7 @@ def vsurgery_ligament_sets() -> Iterator[LigamentSet]:
     yield LigamentSet(
         name="wrist-carpal",
         description="extrinsic and intrinsic carpal ligaments, 40-150 N/mm, tension-only",
-        region="wrist",
+        region=WRIST.name,
         ligaments=lazy("vsurgery_wrist.ligaments:wrist_ligaments"),
     )
 

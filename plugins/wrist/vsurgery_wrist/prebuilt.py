@@ -31,6 +31,7 @@ from vsurgery.cache import content_key
 from vsurgery.io import atomic_write_bytes
 from vsurgery_wrist import forearm
 from vsurgery_wrist.forearm import ForearmShape
+from vsurgery_wrist.region import WRIST
 
 DATA = Path(__file__).parent / "data" / "prebuilt-wrist.npz"
 #: The stored arrays' layout; a change of layout changes every key.
@@ -69,7 +70,12 @@ def build(
     the whole wrist, as the arrays `load` returns, with their ``key``."""
     built, points = forearm.synthesise_forearm(surfaces, frame, shape)
     joints = find_joints(
-        {**built, **surfaces}, None, settings.max_gap, settings.max_angle, settings.min_area
+        {**built, **surfaces},
+        None,
+        settings.max_gap,
+        settings.max_angle,
+        settings.min_area,
+        WRIST,
     )
     return {
         "key": np.array(inputs_key(surfaces, shape, settings)),

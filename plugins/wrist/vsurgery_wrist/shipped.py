@@ -29,6 +29,7 @@ from vsurgery.errors import InputError
 from vsurgery.geometry import collision, fields
 from vsurgery_wrist import WRIST_SOURCES, forearm, myosim, prebuilt
 from vsurgery_wrist.forearm import ForearmShape
+from vsurgery_wrist.region import WRIST
 
 #: Who to credit for the shipped wrist's surfaces.
 CREDITS = (
@@ -142,7 +143,8 @@ def load_wrist(
         metadata={**metadata(), "forearm_shape": asdict(shape), "forearm_sizes": sizes},
         log=log,
         points=points,
-        joints=None if ready is None else joints_from_arrays(ready, meshes),
+        joints=None if ready is None else joints_from_arrays(ready, meshes, WRIST),
+        region=WRIST,
     )
     return anatomy.mirrored() if side == "left" else anatomy
 

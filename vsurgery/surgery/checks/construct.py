@@ -520,21 +520,25 @@ def clearance_checks(construct: Construct, s: CheckSettings) -> list[Check]:
 # -- extension sweep and cartilage --------------------------------------------------------
 def impingement_checks(construct: Construct, s: CheckSettings) -> list[Check]:
     """Return the first extension angle at which the implants, and at which the fused
-    bones, touch the radius."""
+    bones, touch the fixed bone of the joint the region extends at (the wrist's radius)."""
     if not construct.implants:
         return []
     sweep = sweep_extension(construct, s.impingement_max_deg, s.impingement_step_deg)
     limit = f"none up to {s.impingement_max_deg:g}"
     if sweep is None:
+        region = construct.anatomy.region
+        pivot = None if region is None else region.extension_pivot
         return [
             Check(
                 "impingement in extension",
-                "implants / radius",
+                "implants" + (f" / {pivot[0]}" if pivot else ""),
                 None,
                 "deg",
                 limit,
                 INFO,
-                "not checked: the anatomy has no radiolunate joint (no radius)",
+                f"not checked: the anatomy has no {pivot[0]}-{pivot[1]} joint"
+                if pivot
+                else "not checked: the anatomy's region names no joint to extend about",
             )
         ]
     rows = []
@@ -545,12 +549,12 @@ def impingement_checks(construct: Construct, s: CheckSettings) -> list[Check]:
         rows.append(
             Check(
                 "impingement in extension",
-                f"{what} / radius" + (f" ({part})" if part else ""),
+                f"{what} / {sweep.obstacle}" + (f" ({part})" if part else ""),
                 angle if angle is not None else "none",
                 "deg" if angle is not None else "",
                 limit,
                 status if angle is not None else PASS,
-                f"the {part} touches the radius at {angle:.1f} deg of extension"
+                f"the {part} touches the {sweep.obstacle} at {angle:.1f} deg of extension"
                 if angle is not None
                 else "",
             )

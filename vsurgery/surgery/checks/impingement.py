@@ -1,14 +1,16 @@
-"""Impingement in extension: turn the fused carpus about the radiocarpal joint and find the
-first angle at which the implant (or the bones) touch the radius.
+"""Impingement in extension: turn the fused block about the joint the region extends at
+and find the first angle at which the implant (or the bones) touch the bone proximal to it.
 
-Dorsal plates for four-corner arthrodesis are known to impinge on the dorsal rim of the
-radius in extension (Shindle et al., J Hand Surg Eur 2007: dorsal impingement in 4 of 16
-circular plates). After the fusion, extension happens at the radiolunate joint, so the
-carpus turns about the centre of curvature of the lunate's proximal articular surface (a
-sphere fitted to its radiocarpal joint surface), about the radio-ulnar axis (the sagittal
-plane's normal), distal turning toward dorsal.
+The region names that joint (`vsurgery.plugins.types.Region.extension_pivot`: the fixed
+bone, the moving one). The wrist's is the radiolunate joint: dorsal plates for four-corner
+arthrodesis are known to impinge on the dorsal rim of the radius in extension (Shindle et
+al., J Hand Surg Eur 2007: dorsal impingement in 4 of 16 circular plates), and after the
+fusion extension happens there. The block turns about the centre of curvature of the
+moving bone's articular surface at that joint (a sphere fitted to its joint surface),
+about the sagittal plane's normal (the wrist's radio-ulnar axis), distal turning toward
+dorsal.
 
-Every angle is one python-fcl collision query per moving part against the radius, on
+Every angle is one python-fcl collision query per moving part against the fixed bone, on
 bounding-volume hierarchies built once; the first contact is refined by bisection.
 """
 
@@ -32,9 +34,10 @@ REFINE = 6
 class Sweep:
     """The result of an extension sweep: the `pivot` (3,) mm and `axis` (3,) it turned
     about, the largest angle tried, and the first angle (deg) at which the implants and at
-    which the fused bones touch the radius (None: no contact up to `max_deg`), with the
-    part that touched first."""
+    which the fused bones touch the `obstacle` (the fixed bone of the joint; None: no
+    contact up to `max_deg`), with the part that touched first."""
 
+    obstacle: str
     pivot: np.ndarray
     axis: np.ndarray
     max_deg: float
@@ -44,19 +47,31 @@ class Sweep:
     bone_part: str | None
 
 
-def extension_axis(construct: Construct) -> tuple[np.ndarray, np.ndarray] | None:
-    """Return (pivot (3,) mm, axis (3,)) of extension at the radiolunate joint, or None
-    when the anatomy has no radiolunate joint (no radius or no lunate)."""
-    anatomy = construct.anatomy
-    if "lunate" not in construct.bones or "radius" not in construct.bones:
+def extension_joint(construct: Construct) -> tuple[str, str] | None:
+    """Return (fixed bone, moving bone) of the joint the construct's region extends at,
+    or None when its region names none or the construct lacks either bone."""
+    region = construct.anatomy.region
+    if region is None or region.extension_pivot is None:
         return None
-    joint = next((j for j in anatomy.joints if set(j.bones) == {"radius", "lunate"}), None)
+    fixed, moving = region.extension_pivot
+    return (fixed, moving) if fixed in construct.bones and moving in construct.bones else None
+
+
+def extension_axis(construct: Construct) -> tuple[np.ndarray, np.ndarray] | None:
+    """Return (pivot (3,) mm, axis (3,)) of extension at the region's joint
+    (`extension_joint`; the wrist's radiolunate joint), or None when there is none."""
+    anatomy = construct.anatomy
+    bones = extension_joint(construct)
+    if bones is None:
+        return None
+    fixed, moving = bones
+    joint = next((j for j in anatomy.joints if set(j.bones) == {fixed, moving}), None)
     if joint is None:
         return None
-    mesh = anatomy.bone("lunate").mesh
-    patch = np.asarray(mesh.triangles_center)[joint.surface("lunate").faces]
+    mesh = anatomy.bone(moving).mesh
+    patch = np.asarray(mesh.triangles_center)[joint.surface(moving).faces]
     centre, _ = sphere_centre(patch)
-    pivot = apply(construct.poses["lunate"], centre[None])[0]
+    pivot = apply(construct.poses[moving], centre[None])[0]
     return pivot, plane_normal(construct, "sagittal")
 
 
@@ -64,16 +79,17 @@ def sweep_extension(
     construct: Construct, max_deg: float = 40.0, step_deg: float = 1.0
 ) -> Sweep | None:
     """Return the extension sweep of the fused block that holds the implants (every
-    implant and the bones of that block turn together) against the radius, from 0 to
-    `max_deg` in steps of `step_deg`; None when there is no radiolunate joint to turn
-    about."""
+    implant and the bones of that block turn together) against the fixed bone of the
+    region's joint, from 0 to `max_deg` in steps of `step_deg`; None when there is no such
+    joint to turn about."""
     found = extension_axis(construct)
     if found is None:
         return None
     pivot, axis = found
-    radius = Collider.of(construct.bones["radius"], "radius")
+    fixed, moving = extension_joint(construct)  # type: ignore[misc]
+    obstacle = Collider.of(construct.bones[fixed], fixed)
     seat = {b for implant in construct.implants for b in implant.seat_bones}
-    moving_bones = sorted({b for bone in seat or {"lunate"} for b in construct.fused_with(bone)})
+    moving_bones = sorted({b for bone in seat or {moving} for b in construct.fused_with(bone)})
     implant_parts = [
         (f"{implant.family} plate", Collider.of(implant.plate)) for implant in construct.implants
     ] + [
@@ -83,10 +99,10 @@ def sweep_extension(
     ]
     bone_parts = [(b, Collider.of(construct.bones[b])) for b in moving_bones]
     implant_deg, implant_part = first_contact(
-        implant_parts, radius, pivot, axis, max_deg, step_deg
+        implant_parts, obstacle, pivot, axis, max_deg, step_deg
     )
-    bone_deg, bone_part = first_contact(bone_parts, radius, pivot, axis, max_deg, step_deg)
-    return Sweep(pivot, axis, max_deg, implant_deg, implant_part, bone_deg, bone_part)
+    bone_deg, bone_part = first_contact(bone_parts, obstacle, pivot, axis, max_deg, step_deg)
+    return Sweep(fixed, pivot, axis, max_deg, implant_deg, implant_part, bone_deg, bone_part)
 
 
 def first_contact(

@@ -38,7 +38,7 @@ report it, not hide it.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 import trimesh
@@ -53,15 +53,12 @@ from vsurgery.geometry.patches import (
     relaxed_boundary,
     smoothed_indicator,
 )
+from vsurgery.plugins.types import Region
 
 GAP_LIMITED = "gap-limited"
 FIXED = "fixed"
 GAP_ADAPTIVE = "gap-adaptive"
 MODES = (GAP_LIMITED, FIXED, GAP_ADAPTIVE)
-#: Joints whose cartilage the reference study makes 0.8 mm thick; the others get 0.7 mm.
-FOREARM_JOINTS = ("radiocarpal", "ulnocarpal")
-#: Joint kinds that carry articular cartilage (intermetacarpal contacts do not).
-CARTILAGE_JOINTS = ("radiocarpal", "ulnocarpal", "midcarpal", "intercarpal", "carpometacarpal")
 #: A layer's edge is the joint patch's outline smoothed over this length of the bone's
 #: surface, mm: about two of the shipped wrist's edge lengths (0.5 to 0.7 mm), enough to
 #: take out the triangles' teeth without changing the patch's shape.
@@ -85,11 +82,13 @@ _FACE_SAMPLES = np.array(
 class CartilageSpec:
     """How thick the cartilage layers are (mm).
 
-    `mode` is ``gap-limited`` (the study's thickness, `radiocarpal` mm at joints with the
-    radius or ulna and `intercarpal` mm elsewhere, limited to half the local gap less
-    `LAYER_CLEARANCE_MM`; bare bone where that is under `minimum`), ``fixed`` (the study's
-    thickness everywhere) or ``gap-adaptive`` (half the local gap, clipped to [`minimum`,
-    `maximum`]). `kinds` lists the joint kinds that get cartilage.
+    `mode` is ``gap-limited`` (the study's thickness, `radiocarpal` mm at the joints of
+    the kinds `thick_kinds` (a wrist's with the radius or ulna) and `intercarpal` mm
+    elsewhere, limited to half the local gap less `LAYER_CLEARANCE_MM`; bare bone where
+    that is under `minimum`), ``fixed`` (the study's thickness everywhere) or
+    ``gap-adaptive`` (half the local gap, clipped to [`minimum`, `maximum`]). `kinds` lists
+    the joint kinds that get cartilage. Either list None: the anatomy's region's
+    (`Region.cartilage_joints`, `Region.thick_cartilage_joints`; `for_region`).
     """
 
     mode: str = GAP_LIMITED
@@ -97,7 +96,8 @@ class CartilageSpec:
     intercarpal: float = 0.7
     minimum: float = 0.3
     maximum: float = 1.2
-    kinds: tuple[str, ...] = CARTILAGE_JOINTS
+    kinds: tuple[str, ...] | None = None
+    thick_kinds: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -115,17 +115,29 @@ class CartilageSpec:
     @classmethod
     def from_dict(cls, table: dict) -> CartilageSpec:
         """Return the spec from a plan's ``[cartilage]`` table (unknown keys refused)."""
-        known = {"mode", "radiocarpal", "intercarpal", "minimum", "maximum", "kinds"}
+        known = {f.name for f in fields(cls)}
         unknown = sorted(set(table) - known)
         if unknown:
             raise InputError(f"cartilage: unknown key(s) {unknown}; known: {sorted(known)}")
-        if "kinds" in table:
-            table = {**table, "kinds": tuple(table["kinds"])}
+        for key in ("kinds", "thick_kinds"):
+            if table.get(key) is not None:
+                table = {**table, key: tuple(table[key])}
         return cls(**table)
+
+    def for_region(self, region: Region | None) -> CartilageSpec:
+        """Return this spec with the joint kinds it leaves open (None) taken from `region`
+        (none without a region: no joint gets cartilage)."""
+        kinds = self.kinds
+        thick = self.thick_kinds
+        if kinds is None:
+            kinds = () if region is None else region.cartilage_joints
+        if thick is None:
+            thick = () if region is None else region.thick_cartilage_joints
+        return replace(self, kinds=kinds, thick_kinds=thick)
 
     def nominal(self, kind: str) -> float:
         """Return the study's thickness (mm) for a joint of `kind`."""
-        return self.radiocarpal if kind in FOREARM_JOINTS else self.intercarpal
+        return self.radiocarpal if kind in (self.thick_kinds or ()) else self.intercarpal
 
     def thickness(self, kind: str, gap: np.ndarray) -> np.ndarray:
         """Return the layer thickness (mm) at points of a joint of `kind` with local `gap`
@@ -265,8 +277,9 @@ class CartilageLayer:
 
 
 def cartilage_layers(anatomy, spec: CartilageSpec) -> tuple[CartilageLayer, ...]:
-    """Return the cartilage layers of every joint of `anatomy` whose kind `spec` covers,
-    one per bone of each joint."""
+    """Return the cartilage layers of every joint of `anatomy` whose kind `spec` covers
+    (the kinds it leaves open, its region's), one per bone of each joint."""
+    spec = spec.for_region(anatomy.region)
     layers = []
     normals: dict[str, np.ndarray] = {}
     for joint in anatomy.joints:

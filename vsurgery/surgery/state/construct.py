@@ -115,6 +115,8 @@ class Construct:
         """Return the pre-operative construct of `anatomy`: its bones, the cartilage layers
         of its joints as `cartilage` specifies (None: none), and `ligaments`."""
         meshes = anatomy.meshes()
+        if cartilage is not None:
+            cartilage = cartilage.for_region(anatomy.region)
         layers = cartilage_layers(anatomy, cartilage) if cartilage is not None else ()
         kept = tuple(lig for lig in ligaments if all(b in meshes for b in lig.bones))
         return cls(
