@@ -12,7 +12,10 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from vsurgery.study.spec import BASELINE, HEALTHY
+#: The construct that is the anatomy without surgery.
+HEALTHY = "healthy"
+#: The variation that changes nothing.
+BASELINE = "baseline"
 
 
 def solved(results: Mapping[str, Any], variation: str | None = BASELINE) -> list[dict]:

@@ -18,8 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from vsurgery.report.comparison import peak, solved
-from vsurgery.study.spec import BASELINE, HEALTHY
+from vsurgery.report.comparison import BASELINE, HEALTHY, peak, solved
 
 #: The views of the von Mises maps: (title, the global axes drawn horizontal and vertical;
 #: the third is the depth, drawn back to front).

@@ -32,8 +32,9 @@ from vsurgery import __version__
 from vsurgery.cache import cache_folder, content_key
 from vsurgery.errors import VSurgeryError
 from vsurgery.io import to_jsonable, write_json
+from vsurgery.report.comparison import BASELINE, HEALTHY
 from vsurgery.report.evaluation import summary_line
-from vsurgery.study.spec import BASELINE, HEALTHY, LoadCaseRun, Study, Variation
+from vsurgery.study.spec import LoadCaseRun, Study, Variation
 
 #: The version of results.json's layout (docs/study.md).
 RESULTS_SCHEMA_VERSION = 1

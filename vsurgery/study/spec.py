@@ -39,6 +39,7 @@ from typing import Any
 
 from vsurgery.errors import InputError
 from vsurgery.plugins.types import Parameter
+from vsurgery.report.comparison import BASELINE, HEALTHY
 from vsurgery.schema import InputFile, read_toml
 
 #: The mesh of each named resolution (`vsurgery.model.build.ModelSettings` keys, mm): the
@@ -47,10 +48,6 @@ RESOLUTIONS: dict[str, dict[str, float]] = {
     "full": {"mesh_size": 1.8, "implant_mesh_size": 0.8, "envelope": 0.1},
     "demo": {"mesh_size": 5.0, "implant_mesh_size": 1.2, "envelope": 0.4},
 }
-#: The construct that is the anatomy without surgery.
-HEALTHY = "healthy"
-#: The variation that changes nothing.
-BASELINE = "baseline"
 
 
 @dataclass(frozen=True)
