@@ -23,7 +23,7 @@ Side = Literal["right", "left"]
 
 @dataclass(frozen=True, eq=False, kw_only=True)
 class AnatomicalFrame:
-    """The named axes of a wrist: `distal`, `radial`, `dorsal` (3,) unit vectors, `origin`
+    """The named axes of an anatomy: `distal`, `radial`, `dorsal` (3,) unit vectors, `origin`
     (3,) float, mm, and `side` ("right" or "left")."""
 
     origin: np.ndarray

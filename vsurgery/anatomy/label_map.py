@@ -8,7 +8,8 @@ RAS when the space is LPS), then smoothed without shrinking (Taubin) and decimat
 target edge length. The label table maps label values to bone names: a dict, a JSON file
 ``{"1": "radius"}``, or a text table with one ``VALUE NAME`` per line (ITK-SNAP's label
 description files read as well); without one, ``<image>.labels.json`` or
-``<image>.labels.txt`` beside the image is used.
+``<image>.labels.txt`` beside the image is used. The anatomy's region names the bones
+(`vsurgery.anatomy.model.bone_name`: the wrist's reads ``Lunate_R`` as ``lunate``).
 """
 
 from __future__ import annotations

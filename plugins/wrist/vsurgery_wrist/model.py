@@ -45,8 +45,8 @@ from vsurgery.model.joints import (
     nearest_nodes,
 )
 from vsurgery.model.materials import CARTILAGE_E
+from vsurgery_wrist.names import FOREARM, METACARPALS
 
-METACARPALS = ("mc1", "mc2", "mc3", "mc4", "mc5")
 #: Joints the model ties besides the carpometacarpal ones.
 TIED = ("trapezium-trapezoid", "triquetrum-pisiform")
 #: Each end of the radius and ulna held within this length of its proximal end, mm.
@@ -179,7 +179,7 @@ def _scaphoid_springs(builder, joints: Mapping[str, Any]) -> dict[str, Any]:
 
 # -- load cases ------------------------------------------------------------------------
 def _fix_forearm(builder) -> None:
-    for bone in ("radius", "ulna"):
+    for bone in FOREARM:
         if bone not in builder.bones:
             raise ModelError(f"the wrist's load cases hold the forearm, but there is no {bone}")
         builder.fix(builder.end_nodes(bone, "proximal", FIXED_END_MM))
@@ -210,7 +210,7 @@ def extension_pose(construct, extension: float, **parameters: Any) -> dict[str, 
         )
     pivot, axis = found
     turn = rotation_about(axis, extension, pivot)
-    return {bone: turn for bone in construct.bones if bone not in ("radius", "ulna")}
+    return {bone: turn for bone in construct.bones if bone not in FOREARM}
 
 
 def apply_push_up(builder, extension: float, lunate_force: float, triquetrum_force: float) -> None:
