@@ -7,6 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import trimesh
+from vsurgery_wrist.region import WRIST
 
 from vsurgery.anatomy import AnatomicalFrame, Anatomy
 from vsurgery.errors import AnatomyError
@@ -27,9 +28,9 @@ FRAME = AnatomicalFrame(
 
 @pytest.fixture(scope="module")
 def spheres() -> Anatomy:
-    """A 'lunate' at the origin and a 'capitate' 11 mm distal of it."""
+    """A 'lunate' at the origin and a 'capitate' 11 mm distal of it, bones of the wrist."""
     return Anatomy.from_surfaces(
-        {"lunate": sphere([0, 0, 0]), "capitate": sphere([D, 0, 0])}, frame=FRAME
+        {"lunate": sphere([0, 0, 0]), "capitate": sphere([D, 0, 0])}, frame=FRAME, region=WRIST
     )
 
 
@@ -162,7 +163,7 @@ def test_bones_of_no_known_region_keep_their_order_through_a_change(spheres):
 
 def test_bones_at_one_place_give_no_frame_and_say_why():
     # Once a division by zero: a RuntimeWarning, then a frame of NaN.
-    from vsurgery.anatomy import derive_frame
+    from vsurgery_wrist.frame import derive_frame
 
     centroids = {name: np.zeros(3) for name in ("lunate", "capitate", "trapezium", "hamate")}
     with pytest.raises(AnatomyError, match="the lunate's and the capitate's centres of volume"):

@@ -8,7 +8,8 @@ RAS when the space is LPS), then smoothed without shrinking (Taubin) and decimat
 target edge length. The label table maps label values to bone names: a dict, a JSON file
 ``{"1": "radius"}``, or a text table with one ``VALUE NAME`` per line (ITK-SNAP's label
 description files read as well); without one, ``<image>.labels.json`` or
-``<image>.labels.txt`` beside the image is used.
+``<image>.labels.txt`` beside the image is used. The anatomy's region names the bones
+(`vsurgery.anatomy.model.bone_name`: the wrist's reads ``Lunate_R`` as ``lunate``).
 """
 
 from __future__ import annotations
@@ -25,10 +26,10 @@ from scipy import ndimage
 
 from vsurgery.anatomy.checks import ImportSettings, checked_anatomy
 from vsurgery.anatomy.frame import Side
-from vsurgery.anatomy.model import Anatomy, JointSettings, Note
-from vsurgery.anatomy.names import canonical_name
+from vsurgery.anatomy.model import Anatomy, JointSettings, Note, bone_name
 from vsurgery.errors import AnatomyError, InputError
 from vsurgery.geometry.fields import decimate, smooth
+from vsurgery.plugins.types import Region
 from vsurgery.schema import read_text
 
 #: Default mean edge of the surfaces, mm.
@@ -135,6 +136,7 @@ def load_label_map(
     require: Iterable[str] = (),
     checks: ImportSettings | None = None,
     joint_settings: JointSettings | None = None,
+    region: Region | None = None,
 ) -> Anatomy:
     """Return the anatomy of the labelled bones in the image `source` (see the module)."""
     path = Path(source)
@@ -143,7 +145,7 @@ def load_label_map(
     log: list[Note] = []
     names: dict[int, str] = {}
     for value, label in sorted(table.items()):
-        name = canonical_name(label)
+        name = bone_name(label, region)
         if name is None:
             log.append(Note("warning", f"label {value} ({label!r}) names no bone; not read"))
             continue
@@ -177,6 +179,7 @@ def load_label_map(
         settings=checks or ImportSettings(units=units),  # type: ignore[arg-type]
         side=side,
         joint_settings=joint_settings,
+        region=region,
         metadata={
             "source": str(path),
             "importer": "label-map",
