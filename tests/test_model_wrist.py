@@ -155,6 +155,30 @@ def test_the_scaphoid_springs_replace_its_cartilage(dorsal_push_up, fca_construc
     assert total == pytest.approx(expected, rel=1e-9)
 
 
+def test_model_json_says_where_the_cartilage_departs_from_the_study(
+    dorsal_push_up, fca_constructs
+):
+    """The gap-limited layers (the plans' default) are the study's 0.8 and 0.7 mm where the
+    joint space holds two of them, thinner where it does not: model.json says so per
+    layer, as the construct's check table does ("cartilage fitted to the joint space")."""
+    records = {r["name"]: r for r in model_summary(dorsal_push_up)["cartilage"]}
+    layers = {f"{x.bone}-cartilage-{x.facing}": x for x in fca_constructs["dorsal"].cartilage}
+    for name, record in records.items():
+        layer = layers[name]
+        assert record["study_thickness_mm"] == layer.nominal
+        assert record["share_fitted_to_the_joint_space"] == round(layer.thinned_fraction, 4)
+        assert record["bare_area_mm2"] == round(layer.trimmed_area, 2)
+    assert records["radius-cartilage-lunate"]["study_thickness_mm"] == 0.8
+    # The narrowest joint of the shipped wrist: the capitate's layer facing the trapezoid
+    # is thinner than 0.7 mm over 70 % of it (the check table's figure, 69.8 %).
+    fitted = records["capitate-cartilage-trapezoid"]
+    assert fitted["study_thickness_mm"] == 0.7
+    assert fitted["share_fitted_to_the_joint_space"] == pytest.approx(0.698, abs=0.005)
+    assert fitted["mean_thickness_mm"] < 0.7
+    # Where the space holds two layers the study's thickness stands.
+    assert records["lunate-cartilage-radius"]["share_fitted_to_the_joint_space"] < 0.5
+
+
 def test_the_implant_is_bonded_and_rests_on_the_bones(dorsal_push_up, fca_constructs):
     built = dorsal_push_up
     [implant] = fca_constructs["dorsal"].implants

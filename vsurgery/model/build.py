@@ -356,6 +356,7 @@ def _mesh_cartilage(builder: ModelBuilder, construct, treated, settings, pose) -
                     "joint": layer.joint,
                     "bone": layer.bone,
                     "wedges": 0,
+                    **_fitted(layer),
                     "note": "smaller than an element of the bone's mesh: not meshed",
                 }
             )
@@ -370,6 +371,7 @@ def _mesh_cartilage(builder: ModelBuilder, construct, treated, settings, pose) -
                 "area_mm2": round(mesh_.area, 2),
                 "construct_area_mm2": round(layer.area, 2),
                 "mean_thickness_mm": round(mesh_.mean_thickness, 3),
+                **_fitted(layer),
                 "faces_left_out_folded": mesh_.dropped_faces,
                 "nodes_thinned_to_the_facing_mesh": mesh_.trimmed_nodes,
                 "nodes_thinned_apart_from_the_other_layer": len(limits[id(layer)]),
@@ -377,3 +379,15 @@ def _mesh_cartilage(builder: ModelBuilder, construct, treated, settings, pose) -
             }
         )
     return out
+
+
+def _fitted(layer) -> dict:
+    """Return where the construct fitted `layer` to its joint space, for model.json: the
+    study's thickness for its joint (mm; None for a layer made without it), the share of
+    its area made thinner than that (gap-limited, 0 to 1) and the joint surface left bare
+    (mm^2), so that a model says where it departs from the study's cartilage."""
+    return {
+        "study_thickness_mm": layer.nominal,
+        "share_fitted_to_the_joint_space": round(layer.thinned_fraction, 4),
+        "bare_area_mm2": round(layer.trimmed_area, 2),
+    }
