@@ -61,20 +61,25 @@ def test_the_left_wrist_gets_the_right_wrists_construct_mirrored(cohort, fca_con
         assert abs(l_centre - r_centre).max() < 1.0, name
 
 
-def test_the_smaller_wrist_is_too_thin_for_every_dorsal_screw(cohort):
+def test_the_smaller_wrist_is_too_thin_for_every_dorsal_screw(cohort, shafts_in_bone):
     """Not what issue 16 asks, and said here so that it cannot pass unnoticed: under the
-    17 mm plate's holes the 0.9 wrist's four bones are 8 to 9 mm deep from the plate's top
-    (0.9 of the shipped wrist's 9 to 10), and an 8 mm screw needs 9 mm to end 1 mm short of
-    the far cortex: of the 73 000 layouts the placement scores, none reaches 6 mm of bone
-    for more than five of the seven screws. A smaller plate brings the holes nearer the
-    four-corner pit, where the bones are thinner still."""
+    17 mm plate's holes the 0.9 wrist's four bones are 8 to 9 mm deep from the plate's top,
+    and an 8 mm screw needs 9 mm to end 1 mm short of the far cortex. At the least-reaming
+    tilt the best layout held four of the seven screws (the three others had 4.2 to 5.5 mm
+    of bone); tilted up to 8 deg further, the plate's cones lean toward deeper bone
+    and six hold. The seventh, in the triquetrum, meets its far cortex 8.0 mm from its
+    head: a 7 mm screw, 5.5 mm of it in bone. (Neither a 15 to 19 mm plate, a 0.5 mm
+    margin, a cone sampled four times finer nor screws across a fusion site reach 6 mm
+    for all seven either: measured for issue 16.)"""
     construct = cohort[("0.9", "dorsal")]
     table = construct.checks
     assert not table.failures
-    short = [r for r in table.rows if r.check == "screw purchase" and r.status == "warn"]
-    assert {r.check for r in table.warnings} <= {"screw purchase", "screw shaft in bone"}
-    assert 1 <= len(short) <= 3
-    assert all(r.value >= 3.5 for r in short)
+    assert {r.check for r in table.warnings} == {"screw purchase"}
+    [short] = [r for r in table.rows if r.check == "screw purchase" and r.status == "warn"]
+    assert 5.0 <= short.value < 6.0
+    [implant] = construct.implants
+    held = [inside >= 6.0 and share >= 0.6 for inside, share in shafts_in_bone(construct, implant)]
+    assert sum(held) == 6
     # Everything else holds as on the other wrists.
     sweep = [r for r in table.rows if r.check == "impingement in extension"]
     assert [r.value for r in sweep] == ["none", "none"]

@@ -39,8 +39,10 @@ Placement (`place`), as the surgeon does it:
    bone a screw from each hole could reach within its cone (`screw_reach`), and the best
    `CANDIDATES` layouts, sunk flush where they lie, are tried in turn until one whose
    screws all hold, at least 6 mm and 60 % of the shaft below the plate in bone
-   (`vsurgery.surgery.screws.screw_set.choose_screw_set`); failing that, the best of the first
-   `FALLBACK_CANDIDATES` that seat every screw.
+   (`vsurgery.surgery.screws.screw_set.choose_screw_set`); failing that, the same with the
+   plate tilted up to `TILT_DEG` further (the holes' cones lean with it toward deeper
+   bone), the layouts of every tilt ranked together; failing that too, the best of the
+   first `FALLBACK_CANDIDATES` that seat every screw.
 Each screw is then aimed within its cone, the set together, for the most purchase and
 sized to end the margin short of the far cortex (`vsurgery.surgery.screws.screw_set.fit_screws`).
 The reamer is a disc 0.5 mm wider than the plate that cuts the four bones above the seat.
@@ -49,6 +51,9 @@ The reamer is a disc 0.5 mm wider than the plate that cuts the four bones above 
 from __future__ import annotations
 
 import itertools
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Any
 
 import manifold3d
 import numpy as np
@@ -97,7 +102,12 @@ SHIFT_MM = 4.0
 CANDIDATES = 40
 CANDIDATE_TURN_DEG = 6.0
 #: When none holds every screw, the best layouts whose screw sets are compared in full.
-FALLBACK_CANDIDATES = 5
+FALLBACK_CANDIDATES = 20
+#: When no layout at the least-reaming tilt holds every screw, the plate is tilted up to
+#: this much further (deg), in rings of directions about that tilt.
+TILT_DEG = 8.0
+TILT_RINGS = 2
+TILT_AZIMUTHS = 6
 
 
 def _pitch_radius(diameter: float, window: float) -> float:
@@ -193,11 +203,10 @@ def seat_normal(construct, point: np.ndarray, shape: tuple[float, float, float])
     return best
 
 
-def _sunk(construct, point, shape, thickness, flush_tolerance):
+def _sunk(construct, point, normal, shape, thickness, flush_tolerance):
     """Return (frame, origin) of a plate of `shape` centred under `point` (on the dorsal
-    surface): tilted for the least reaming, sunk until no part stands more than half the
-    tolerance above the closed dorsal surface. `origin` is the centre of its underside."""
-    normal = seat_normal(construct, point, shape)
+    surface) with `normal`, sunk until no part stands more than half the tolerance above
+    the closed dorsal surface. `origin` is the centre of its underside."""
     _, heights, surface = reaming_depth(construct, point, normal, shape)
     if not len(heights):
         raise SurgeryError(f"{NAME}: no dorsal bone surface under the plate")
@@ -301,6 +310,13 @@ def _patterns(seat: HeightMap, centre: np.ndarray) -> list[tuple[str, ...]]:
     return sorted(patterns)
 
 
+def layout_score(held: np.ndarray, needed: float, axis: int = -1) -> np.ndarray:
+    """Return the score of layouts from the shaft in bone (mm) each hole's screw could
+    reach, `held` (holes along `axis`): 100 for each screw that reaches `needed` mm, plus
+    the shaft in bone they reach (up to 15 mm each)."""
+    return 100.0 * (held >= needed).sum(axis=axis) + np.minimum(held, 15.0).sum(axis=axis)
+
+
 def best_layouts(
     grid: np.ndarray,
     reach: np.ndarray,
@@ -329,7 +345,7 @@ def best_layouts(
     depth = np.where(depth > 0.0, depth + lifts[None, :, None, None], 0.0)
     index = np.array([[FOUR_CORNERS.index(b) for b in p] for p in patterns])  # (p, hole)
     held = depth[index, :, :, np.arange(HOLES)[None, :]]  # (p, hole, shift, turn)
-    score = 100.0 * (held >= needed).sum(axis=1) + np.minimum(held, 15.0).sum(axis=1)
+    score = layout_score(held, needed, axis=1)
     chosen: list[tuple[int, int, int]] = []
     apart = np.radians(CANDIDATE_TURN_DEG)
     for flat in np.argsort(-score, axis=None, kind="stable"):
@@ -421,49 +437,107 @@ def place(
     point = _on_surface(construct, upright, above, four_corner_point(wide))
     shape = (diameter, window, dome_radius)
     spec = screw_spec(thickness, screw_margin)
-    frame, origin = _sunk(construct, point, shape, thickness, flush_tolerance)
     ticks = np.arange(-SHIFT_MM, SHIFT_MM + 1e-9, MAP_SPACING_MM)
     shifts = np.array(list(itertools.product(ticks, ticks)))
     shifts = shifts[np.linalg.norm(shifts, axis=1) <= SHIFT_MM + 1e-9]
-    lifts = flush_lifts(construct, origin, frame, shape, shifts)
-    layouts = _layouts(construct, origin, frame, shape, spec, shifts, lifts, CANDIDATES)
     block, joints = fixation(construct, FOUR_CORNERS)
-    placements = []
-    for index, turn, bones, reach in layouts:
-        # Move the plate in its own plane, keeping its tilt, turn it and sink it flush.
-        moved = origin + frame[:, :2] @ shifts[index] + lifts[index] * frame[:, 2]
-        e1 = np.cos(turn) * frame[:, 0] + np.sin(turn) * frame[:, 1]
-        turned = frame_from_normal(frame[:, 2], e1)
-        moved = _flush(construct, moved, turned, shape, thickness, flush_tolerance)
-        candidate = Placement(
-            origin=moved,
-            frame=turned,
-            screws={name: ScrewChoice() for name in _screw_names(bones)},
-        )
-        # The screws least likely to hold first: a layout where one cannot is left at once.
-        holes = [_holes(candidate, shape, thickness)[k] for k in np.argsort(reach)]
-        fit = (construct.bones, holes, candidate, spec, HEAD_DIAMETER, block, joints)
-        if choose_screw_set(*fit, only_holding=True) is not None:
-            return candidate
-        placements.append((candidate, fit))
-    # No layout holds every screw: of the first few where every screw has somewhere to
-    # go, the one whose screws hold best (the checks will say which do not).
-    best: list[tuple[tuple[int, float], Placement]] = []
-    for candidate, fit in placements:
+    plate = (shape, thickness, flush_tolerance)
+
+    def fit(layout: Layout) -> tuple:
+        placement, holes = layout.fitted
+        return (construct.bones, holes, placement, spec, HEAD_DIAMETER, block, joints)
+
+    def holds(layout: Layout) -> bool:
+        return choose_screw_set(*fit(layout), only_holding=True) is not None
+
+    normal = seat_normal(construct, point, shape)
+    tried = _tilt_layouts(construct, point, normal, plate, spec, shifts, 0)
+    for layout in tried:
+        if holds(layout):
+            return layout.fitted[0]
+    # No layout at the least-reaming tilt holds every screw: the plate tilted a few
+    # degrees more leans its holes' cones with it, toward deeper bone. The layouts of
+    # every tilt are ranked together by what their screws could reach.
+    tilts = cone_directions(normal, TILT_DEG, TILT_RINGS, TILT_AZIMUTHS, construct.frame.radial)
+    more: list[Layout] = []
+    for rank, direction in enumerate(tilts[1:], start=1):
         try:
-            chosen = choose_screw_set(*fit)
+            more.extend(_tilt_layouts(construct, point, direction, plate, spec, shifts, rank))
+        except SurgeryError:  # tilted off the four bones' dorsal surface
+            continue
+    more.sort(key=lambda layout: (-layout.score, layout.tilt))
+    for layout in more[:CANDIDATES]:
+        if holds(layout):
+            return layout.fitted[0]
+    # No layout holds every screw: of the best few where every screw has somewhere to
+    # go, the one whose screws hold best (the checks will say which do not).
+    ranked = sorted([*tried, *more[:CANDIDATES]], key=lambda layout: (-layout.score, layout.tilt))
+    best: list[tuple[tuple[int, float], Placement]] = []
+    for layout in ranked:
+        try:
+            chosen = choose_screw_set(*fit(layout))
         except SurgeryError:
             continue
         assert chosen is not None
-        best.append(((chosen.holding, chosen.in_bone), candidate))
+        best.append(((chosen.holding, chosen.in_bone), layout.fitted[0]))
         if len(best) == FALLBACK_CANDIDATES:
             break
     if not best:
         raise SurgeryError(
-            f"{NAME}: in none of the {len(layouts)} best layouts can every screw be aimed "
+            f"{NAME}: in none of the {len(ranked)} best layouts can every screw be aimed "
             "into its bone"
         )
     return max(best, key=lambda ranked: ranked[0])[1]
+
+
+@dataclass(frozen=True, eq=False)
+class Layout:
+    """A layout of the plate from `best_layouts` (`found`: shift index, turn, bones, the
+    shaft in bone each hole's screw could reach), with the plate where it was found
+    (`seat`: origin, frame, the shifts and their lifts) and its `plate` (shape, thickness,
+    flush tolerance); `tilt` is 0 for the least-reaming tilt, else its rank among the
+    tilts tried, and `score` its `layout_score`."""
+
+    construct: Any
+    seat: tuple
+    plate: tuple
+    found: tuple
+    tilt: int
+    score: float
+
+    @cached_property
+    def fitted(self) -> tuple[Placement, list[Hole]]:
+        """The placement (shifted, turned, sunk flush) and its holes, the screws least
+        likely to hold first, so that a layout where one cannot is left at once."""
+        origin, frame, shifts, lifts = self.seat
+        shape, thickness, flush_tolerance = self.plate
+        index, turn, bones, reach = self.found
+        # Move the plate in its own plane, keeping its tilt, turn it and sink it flush.
+        moved = origin + frame[:, :2] @ shifts[index] + lifts[index] * frame[:, 2]
+        e1 = np.cos(turn) * frame[:, 0] + np.sin(turn) * frame[:, 1]
+        turned = frame_from_normal(frame[:, 2], e1)
+        moved = _flush(self.construct, moved, turned, shape, thickness, flush_tolerance)
+        placement = Placement(
+            origin=moved,
+            frame=turned,
+            screws={name: ScrewChoice() for name in _screw_names(bones)},
+        )
+        holes = _holes(placement, shape, thickness)
+        return placement, [holes[k] for k in np.argsort(reach)]
+
+
+def _tilt_layouts(construct, point, normal, plate, spec, shifts, tilt: int) -> list[Layout]:
+    """Return the `CANDIDATES` best layouts (`best_layouts`) of the plate (`plate`: shape,
+    thickness, flush tolerance) centred under `point` with `normal`, sunk flush, best
+    first."""
+    shape, thickness, flush_tolerance = plate
+    frame, origin = _sunk(construct, point, normal, shape, thickness, flush_tolerance)
+    lifts = flush_lifts(construct, origin, frame, shape, shifts)
+    seat, needed = (origin, frame, shifts, lifts), spec.min_shaft_in_bone
+    return [
+        Layout(construct, seat, plate, found, tilt, float(layout_score(found[3], needed)))
+        for found in _layouts(construct, origin, frame, shape, spec, shifts, lifts, CANDIDATES)
+    ]
 
 
 def build(
