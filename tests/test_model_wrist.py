@@ -70,6 +70,12 @@ def test_no_spring_runs_through_bone(healthy_push_up, dorsal_push_up):
         springs = model_summary(built)["springs"]
         worst = max(springs.items(), key=lambda item: item[1]["max_in_bone_mm"])
         assert worst[1]["max_in_bone_mm"] <= GRAZE_MM, worst
+    # The DIC-Td, whose straight spring would cross the reamed capitate by 3.6 mm (the
+    # construct's check says so, for information), is laid over it in the model.
+    [dic] = [
+        r for r in model_summary(dorsal_push_up)["ligaments"] if r["abbreviation"] == "DIC-Td"
+    ]
+    assert "capitate" in dic["wraps_over"]
 
 
 def test_springs_carry_nothing_when_slack_and_pull_or_push_as_they_should(healthy_push_up):

@@ -117,6 +117,9 @@ def test_a_line_of_action_through_bone_is_a_warning(fca_constructs):
     # and its line of action wraps over it, clear.
     [row] = [r for r in ligament_checks(construct) if r.subject.startswith("DIC-Td")]
     assert row.status == "info" and dic.to_dict(construct.bones)["line_of_action_clear"]
+    assert row.note.endswith(
+        "wraps over the capitate, and the FE model's springs follow it (vsurgery.model.ligaments)"
+    )
     # Its via point dropped into the capitate's centre: the line of action now cuts it.
     sunk = replace(dic, via=(Insertion("capitate", construct.landmarks("capitate").centroid),))
     moved = replace(

@@ -648,7 +648,8 @@ def ligament_checks(construct: Construct) -> list[Check]:
         note += (
             f"; its line of action also cuts {cuts}"
             if path
-            else f"; its line of action wraps over the {', '.join(wraps)}"
+            else f"; its line of action wraps over the {', '.join(wraps)}, and the FE "
+            "model's springs follow it (vsurgery.model.ligaments)"
             if wraps
             else ""
         )
