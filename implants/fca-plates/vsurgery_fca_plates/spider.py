@@ -39,10 +39,11 @@ Placement (`place`), as the surgeon does it:
    bone a screw from each hole could reach within its cone (`screw_reach`), and the best
    `CANDIDATES` layouts, sunk flush where they lie, are tried in turn until one whose
    screws all hold, at least 6 mm and 60 % of the shaft below the plate in bone
-   (`vsurgery.surgery.screws.screw_set.choose_screw_set`); failing that, the same with the
-   plate tilted up to `TILT_DEG` further (the holes' cones lean with it toward deeper
-   bone), the layouts of every tilt ranked together; failing that too, the best of the
-   first `FALLBACK_CANDIDATES` that seat every screw.
+   (`vsurgery.surgery.screws.screw_set.choose_screw_set`); failing that, the plate is also
+   tilted up to `TILT_DEG` further (the holes' cones lean with it toward deeper bone),
+   the layouts of every tilt ranked together, and of the first `FALLBACK_CANDIDATES`
+   that seat every screw, the first whose screws all hold, else the one whose screws
+   hold best.
 Each screw is then aimed within its cone, the set together, for the most purchase and
 sized to end the margin short of the far cortex (`vsurgery.surgery.screws.screw_set.fit_screws`).
 The reamer is a disc 0.5 mm wider than the plate that cuts the four bones above the seat.
@@ -101,7 +102,8 @@ SHIFT_MM = 4.0
 #: lie from a better one of the same assignment and shift, deg.
 CANDIDATES = 40
 CANDIDATE_TURN_DEG = 6.0
-#: When none holds every screw, the best layouts whose screw sets are compared in full.
+#: When none holds every screw, the best layouts (of every tilt) whose screw sets are
+#: chosen in full.
 FALLBACK_CANDIDATES = 20
 #: When no layout at the least-reaming tilt holds every screw, the plate is tilted up to
 #: this much further (deg), in rings of directions about that tilt.
@@ -457,21 +459,18 @@ def place(
             return layout.fitted[0]
     # No layout at the least-reaming tilt holds every screw: the plate tilted a few
     # degrees more leans its holes' cones with it, toward deeper bone. The layouts of
-    # every tilt are ranked together by what their screws could reach.
+    # every tilt are ranked together by what their screws could reach, and the screw
+    # sets of the best where every screw has somewhere to go are chosen in full: the
+    # first where every screw holds, else the one whose screws hold best (the checks
+    # will say which do not).
     tilts = cone_directions(normal, TILT_DEG, TILT_RINGS, TILT_AZIMUTHS, construct.frame.radial)
-    more: list[Layout] = []
+    ranked = list(tried)
     for rank, direction in enumerate(tilts[1:], start=1):
         try:
-            more.extend(_tilt_layouts(construct, point, direction, plate, spec, shifts, rank))
+            ranked.extend(_tilt_layouts(construct, point, direction, plate, spec, shifts, rank))
         except SurgeryError:  # tilted off the four bones' dorsal surface
             continue
-    more.sort(key=lambda layout: (-layout.score, layout.tilt))
-    for layout in more[:CANDIDATES]:
-        if holds(layout):
-            return layout.fitted[0]
-    # No layout holds every screw: of the best few where every screw has somewhere to
-    # go, the one whose screws hold best (the checks will say which do not).
-    ranked = sorted([*tried, *more[:CANDIDATES]], key=lambda layout: (-layout.score, layout.tilt))
+    ranked.sort(key=lambda layout: (-layout.score, layout.tilt))
     best: list[tuple[tuple[int, float], Placement]] = []
     for layout in ranked:
         try:
@@ -479,6 +478,8 @@ def place(
         except SurgeryError:
             continue
         assert chosen is not None
+        if chosen.holding == HOLES:
+            return layout.fitted[0]
         best.append(((chosen.holding, chosen.in_bone), layout.fitted[0]))
         if len(best) == FALLBACK_CANDIDATES:
             break
