@@ -449,13 +449,10 @@ def place(
         placement, holes = layout.fitted
         return (construct.bones, holes, placement, spec, HEAD_DIAMETER, block, joints)
 
-    def holds(layout: Layout) -> bool:
-        return choose_screw_set(*fit(layout), only_holding=True) is not None
-
     normal = seat_normal(construct, point, shape)
     tried = _tilt_layouts(construct, point, normal, plate, spec, shifts, 0)
     for layout in tried:
-        if holds(layout):
+        if choose_screw_set(*fit(layout), only_holding=True) is not None:
             return layout.fitted[0]
     # No layout at the least-reaming tilt holds every screw: the plate tilted a few
     # degrees more leans its holes' cones with it, toward deeper bone. The layouts of
