@@ -132,9 +132,9 @@ def solve_increment(
     fixed = mask[c.retained].ravel()
     free = ~fixed
     tolerance = progress.force_tolerance
-    predicted = guess is not None
-    u = (u0 if guess is None else guess).copy()
-    residual, tangent, extras = system(c, progress, u, forces, stab, anchor, states)
+    args = (forces, stab, anchor, states)
+    u, evaluated, predicted = _start(c, progress, u0, guess, args)
+    residual, tangent, extras = evaluated
     prescribed_q = prescribed[c.retained].ravel()
     first_energy = None
     last_dq = None
@@ -237,13 +237,24 @@ def solve_increment(
             progress.say(f"    contact: step {share:.2g} of the correction, to the first touch")
         s0 = -float(dq[free] @ b[free])
         del K, A  # the next tangent is built below: do not hold two at a time
-        alpha, u, residual, tangent, extras = line_search(
-            c, progress, u, dq, fixed, s0, (forces, stab, anchor, states)
-        )
+        alpha, u, residual, tangent, extras = line_search(c, progress, u, dq, fixed, s0, args)
         if alpha < 1.0:
             progress.say(f"    line search: step {alpha:.2f} of the correction")
         last_dq = dq * alpha
     raise Diverged(f"no convergence in {MAX_ITERATIONS} iterations")
+
+
+def _start(c: CompiledModel, progress: Progress, u0, guess, args):
+    """Return (u, `system` at u, whether u is the predicted `guess`): Newton starts at
+    `guess` unless there is none or it turns an element inside out (an extrapolated
+    start that crushes a cartilage wedge says nothing about the increment, which may
+    still converge from the converged state `u0`)."""
+    if guess is not None:
+        try:
+            return guess.copy(), system(c, progress, guess, *args), True
+        except Diverged as why:
+            progress.say(f"  start: from the converged state; the predicted one fails ({why})")
+    return u0.copy(), system(c, progress, u0, *args), False
 
 
 def _touch_share(c: CompiledModel, u: np.ndarray, dq: np.ndarray, fixed: np.ndarray) -> float:
