@@ -314,3 +314,22 @@ def test_the_verification_page_tables_the_corpus():
     page = (Path(__file__).resolve().parents[1] / "docs" / "verification.md").read_text()
     assert deck_corpus.section() in page
     assert set(deck_corpus.CORPUS) == set(CASES)
+
+
+def test_a_punch_on_dampers_settles_to_equilibrium():
+    # the model's own stabilisation (Step.stabilisation): viscous dampers, 1e-2 of the
+    # punch's stiffness, hold it all the way up its ramp, and at the full load the solver
+    # weakens them increment by increment until they carry under 0.1% of the 20 N
+    # (SETTLED); the contact then carries the rest, as in the test above
+    import dataclasses
+
+    from vsurgery.solvers.embedded.solver import SETTLED
+
+    model = read_deck(DECKS / "calculix-punch-force-c3d8.inp")
+    step = dataclasses.replace(model.steps[0], stabilisation=1e-2)
+    punch = solve(dataclasses.replace(model, steps=(step,)))
+    settling = [line for line in punch.log if "settling at the full load" in line]
+    assert settling and "carrying" in settling[0]
+    assert all(i.converged for i in punch.increments)
+    assert punch.reactions["BASE"][2] == pytest.approx(20.0, rel=SETTLED)
+    assert punch.contact["contact-483"].normal_force == pytest.approx(20.0, rel=SETTLED)

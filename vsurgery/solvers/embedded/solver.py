@@ -96,12 +96,19 @@ MAX_SETTLING = 30
 #: of bone's stiffness than by its cartilage; halved, they let it settle by under 1% an
 #: increment.
 SETTLING_CUT = 8.0
-#: ... and by less where a held body moved more than this in the last increment, mm, so
-#: that none moves much more in the next: its cartilage takes up the load over a few such
-#: steps (cut to 1/500 in three increments, the distal row was let move 1 mm at once into
-#: its midcarpal joints and Newton diverged). After an increment that failed to converge
-#: the dampers are restored and cut by the square root of that.
+#: ... and by less where a held body moved more than the settling step in the last
+#: increment, so that none moves much more in the next: its cartilage takes up the load
+#: over a few such steps (cut to 1/500 in three increments, the distal row was let move
+#: 1 mm at once into its midcarpal joints and Newton diverged). The step starts at
+#: `SETTLING_STEP_MM`, doubles after an increment that converged in at most
+#: `EASY_SETTLING` Newton iterations and halves after one that took more than twice that,
+#: within `SETTLING_STEP_RANGE`: held at 0.2 mm, the coarse wrist's carpus crept from 95%
+#: of the load on its dampers to 83% in three increments, since each moved it 0.2 mm and
+#: so left the dampers as they were. After an increment that failed to converge the
+#: dampers are restored and cut by the square root of that, and the step halved.
 SETTLING_STEP_MM = 0.2
+SETTLING_STEP_RANGE = (0.05, 3.2)
+EASY_SETTLING = 8
 #: The weakest the dampers are made while settling, as a share of the step's own.
 WEAKEST_SETTLING = 1e-6
 #: The weakest the stabilisation is made to meet `ENERGY_BOUND`, as a share of its initial
@@ -168,6 +175,7 @@ def run_step(
     settling = 0
     dt_done = 0.0  # the last converged increment's, 0 until one has (no predictor)
     retry, cut = False, SETTLING_CUT
+    settling_step = SETTLING_STEP_MM
     while t < step.time * (1 - 1e-12) or (
         c.viscous and c.stab_nodes.any() and not _settled(c, progress, u, u_last, forces)
     ):
@@ -185,12 +193,16 @@ def run_step(
                 raise error
             dt = min(dt, step.maximum_increment)
             lam = 1.0
+            carried = _stab_load(c, progress, u, u_last, forces)
+            cut = cut**0.5 if retry else _settling_cut(c, u - u_last, settling_step)
+            progress.stab_scale = max(progress.stab_scale / cut, WEAKEST_SETTLING)
+            moved = np.linalg.norm(u - u_last, axis=1) * c.stab_nodes
             progress.say(
                 f"step {step.name!r}: settling at the full load, the stabilisation "
-                f"carrying {100 * _stab_load(c, progress, u, u_last, forces):.2f}% of it"
+                f"carrying {100 * carried:.2f}% of it ({c.part_at(int(moved.argmax()))} "
+                f"moved {moved.max():.3g} mm in the last increment); dampers cut to "
+                f"{progress.stab_scale:.3g} of the step's (settling step {settling_step:g} mm)"
             )
-            cut = cut**0.5 if retry else _settling_cut(c, u - u_last)
-            progress.stab_scale = max(progress.stab_scale / cut, WEAKEST_SETTLING)
         else:
             dt = _increment_size(step, t, dt)
             lam = (t + dt) / step.time
@@ -214,6 +226,7 @@ def run_step(
             retry = t >= step.time * (1 - 1e-12)
             if retry:  # settling: the dampers were cut too far
                 progress.stab_scale *= cut
+                settling_step = _settling_step(settling_step, 0.5)
             dt_done = 0.0  # the retry starts from the converged state
             progress.say(
                 f"step {step.name!r}: increment to t = {t + dt:.4g} s failed ({why}); cutting back"
@@ -265,7 +278,16 @@ def run_step(
             )
         if its <= 5:
             dt *= 1.5
+        if settling:
+            growth = 2.0 if its <= EASY_SETTLING else 0.5 if its > 2 * EASY_SETTLING else 1.0
+            settling_step = _settling_step(settling_step, growth)
     return u, states
+
+
+def _settling_step(step_mm: float, factor: float) -> float:
+    """Return the settling step, mm, `step_mm` times `factor` within `SETTLING_STEP_RANGE`."""
+    low, high = SETTLING_STEP_RANGE
+    return float(np.clip(step_mm * factor, low, high))
 
 
 def _increment_size(step, t: float, dt: float) -> float:
@@ -318,11 +340,12 @@ def _stab_load(
     return net / load
 
 
-def _settling_cut(c: CompiledModel, du: np.ndarray) -> float:
+def _settling_cut(c: CompiledModel, du: np.ndarray, step_mm: float) -> float:
     """What the next settling increment divides the dampers by, after the held bodies
-    moved by `du` (n, 3), mm, in the last (`SETTLING_CUT`, `SETTLING_STEP_MM`)."""
+    moved by `du` (n, 3), mm, in the last: `step_mm` over that, within 1 and
+    `SETTLING_CUT`."""
     moved = float(np.linalg.norm(du[c.stab_nodes], axis=1).max(initial=0.0))
-    return float(np.clip(SETTLING_STEP_MM / max(moved, 1e-12), 1.0, SETTLING_CUT))
+    return float(np.clip(step_mm / max(moved, 1e-12), 1.0, SETTLING_CUT))
 
 
 def _settled(
