@@ -43,13 +43,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the study; print the path of the report."""
-    from vsurgery.cli import registry_from
+    from vsurgery.cli import registry_from, show_solver_progress
     from vsurgery.study.runner import run_study
     from vsurgery.study.spec import study_of
 
     registry = registry_from(args)
     study = study_of(args.study, registry)
     out = args.output.path(".")
+    show_solver_progress()  # a run takes minutes: each increment as it converges
     results = run_study(study, registry, out, full=args.full)
     written = []
     for name in study.reporters:

@@ -345,9 +345,8 @@ def _link_or_copy(source: Path, target: Path) -> None:
 
 
 def _progress() -> Callable[[str], None]:
-    """Return a progress printer: lines on stderr when it is a terminal, nothing else."""
-    if not sys.stderr.isatty():
-        return lambda message: None
+    """Return a progress printer: lines on stderr (a terminal's or a log's: a study runs
+    for many minutes, and a batch job's log should say where it is too)."""
 
     def say(message: str) -> None:
         print(message, file=sys.stderr, flush=True)
