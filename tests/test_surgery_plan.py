@@ -4,6 +4,7 @@ plan files, and the errors a plan can make, each naming its cause."""
 from __future__ import annotations
 
 import json
+import logging
 from pathlib import Path
 
 import numpy as np
@@ -75,7 +76,37 @@ def test_a_plan_file_reads_into_its_steps():
         "place_implant",
     ]
     assert plan.steps[4].parameters["parameters"]["diameter"] == 17.0
-    assert plan.cartilage.radiocarpal == 0.8 and plan.ligaments == "wrist-carpal"
+    assert plan.cartilage.thick == 0.8 and plan.cartilage.thin == 0.7
+    assert plan.ligaments == "wrist-carpal"
+
+
+def test_an_older_plan_s_cartilage_keys_are_read_under_their_new_names(tmp_path, caplog):
+    # radiocarpal and intercarpal were the thick and thin thicknesses' names: still read,
+    # to the same spec, with a warning naming the line and the new key.
+    old = tmp_path / "old.toml"
+    old.write_text(
+        'anatomy = "wrist"\n[cartilage]\nmode = "fixed"\nradiocarpal = 0.9\nintercarpal = 0.6\n'
+    )
+    with caplog.at_level(logging.WARNING, logger="vsurgery.surgery.plan"):
+        plan = SurgicalPlan.from_toml(old)
+    assert (plan.cartilage.mode, plan.cartilage.thick, plan.cartilage.thin) == ("fixed", 0.9, 0.6)
+    assert [r.getMessage() for r in caplog.records] == [
+        f"plan {old}, line 4: cartilage.radiocarpal is an old name, read as cartilage.thick "
+        "(the same thickness, mm); write thick instead",
+        f"plan {old}, line 5: cartilage.intercarpal is an old name, read as cartilage.thin "
+        "(the same thickness, mm); write thin instead",
+    ]
+    renamed = tmp_path / "new.toml"
+    renamed.write_text('anatomy = "wrist"\n[cartilage]\nmode = "fixed"\nthick = 0.9\nthin = 0.6\n')
+    assert SurgicalPlan.from_toml(renamed).cartilage == plan.cartilage
+    both = tmp_path / "both.toml"
+    both.write_text('anatomy = "wrist"\n[cartilage]\nthick = 0.9\nradiocarpal = 0.8\n')
+    with pytest.raises(
+        InputError,
+        match=r"both.toml, line 4: cartilage: radiocarpal is the old name of thick, and both "
+        "are given; keep thick",
+    ):
+        SurgicalPlan.from_toml(both)
 
 
 def test_plan_file_errors_are_named(tmp_path):

@@ -26,6 +26,7 @@ the line and the key, and the step's number and name.
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
@@ -35,7 +36,7 @@ from vsurgery.errors import InputError, UnknownNameError, VSurgeryError
 from vsurgery.plugins.types import LigamentSet, Parameter
 from vsurgery.schema import InputFile, read_toml
 from vsurgery.surgery.checks.construct import CheckSettings, check_construct
-from vsurgery.surgery.state.cartilage import CartilageSpec
+from vsurgery.surgery.state.cartilage import RENAMED_KEYS, CartilageSpec, renamed
 from vsurgery.surgery.state.construct import DEFAULT_CARTILAGE, Construct
 
 if TYPE_CHECKING:
@@ -47,6 +48,8 @@ if TYPE_CHECKING:
 AUTO = "auto"
 #: The word that switches the cartilage or the ligaments off.
 NONE = "none"
+
+log = logging.getLogger(__name__)
 
 
 def plan_schema() -> Parameter:
@@ -141,6 +144,11 @@ class SurgicalPlan:
     def _from(cls, file: InputFile, folder: Path) -> SurgicalPlan:
         data = file.data
         no_cartilage = data.get("cartilage") == NONE
+        if isinstance(data.get("cartilage"), dict):
+            try:
+                data = {**data, "cartilage": _renamed_cartilage(file, data["cartilage"])}
+            except InputError as exc:
+                raise file.located(exc, ("cartilage",)) from None
         file.check(
             plan_schema(),
             {k: v for k, v in data.items() if not (no_cartilage and k == "cartilage")},
@@ -283,6 +291,22 @@ class SurgicalPlan:
             "checks": self.checks.__dict__,
             "steps": [{"step": s.step, **s.parameters} for s in self.steps],
         }
+
+
+def _renamed_cartilage(file: InputFile, table: dict[str, Any]) -> dict[str, Any]:
+    """Return the plan's ``[cartilage]`` table with its old keys under their new names
+    (`RENAMED_KEYS`), warning of each where the plan gives it."""
+    for old, new in RENAMED_KEYS.items():
+        if old in table:
+            log.warning(
+                "%s: cartilage.%s is an old name, read as cartilage.%s (the same thickness, "
+                "mm); write %s instead",
+                file.where(("cartilage", old)),
+                old,
+                new,
+                new,
+            )
+    return renamed(table)
 
 
 def source_beside(source: str, folder: Path) -> str:

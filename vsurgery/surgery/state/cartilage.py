@@ -23,8 +23,9 @@ Thickness (`CartilageSpec`):
   is not enough: the two layers are then thinned apart along their prisms, locally below
   `minimum` (to 0.14 mm on the shipped wrist). Each layer records where it was thinned
   and what was cut (`CartilageLayer.thinned_fraction`, `trimmed_area`);
-- ``fixed``: the study's mean values everywhere, 0.8 mm at the radiocarpal (and
-  ulnocarpal) joints and 0.7 mm elsewhere (Faudot et al.);
+- ``fixed``: the study's mean values everywhere, `CartilageSpec.thick` at the joints of
+  the region's thick kinds (0.8 mm at a wrist's radiocarpal and ulnocarpal joints) and
+  `CartilageSpec.thin` elsewhere (0.7 mm; Faudot et al.);
 - ``gap-adaptive``: each side takes half the local gap (the joint space is shared between
   the two layers, which then meet), within [minimum, maximum].
 
@@ -39,6 +40,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, fields, replace
+from typing import Any
 
 import numpy as np
 import trimesh
@@ -73,6 +75,9 @@ THINNED_MM = LAYER_CLEARANCE_MM
 #: points of each top face tested besides its corners (barycentric: the middle, the
 #: edges' middles).
 MAX_PARTING_ROUNDS = 4
+#: The [cartilage] keys of older plans, by the key that replaced them: the two thicknesses
+#: were named after the wrist's joints before the region said which joints are thick.
+RENAMED_KEYS = {"radiocarpal": "thick", "intercarpal": "thin"}
 _FACE_SAMPLES = np.array(
     [[1 / 3, 1 / 3, 1 / 3], [0.5, 0.5, 0.0], [0.0, 0.5, 0.5], [0.5, 0.0, 0.5]]
 )
@@ -82,18 +87,18 @@ _FACE_SAMPLES = np.array(
 class CartilageSpec:
     """How thick the cartilage layers are (mm).
 
-    `mode` is ``gap-limited`` (the study's thickness, `radiocarpal` mm at the joints of
-    the kinds `thick_kinds` (a wrist's with the radius or ulna) and `intercarpal` mm
-    elsewhere, limited to half the local gap less `LAYER_CLEARANCE_MM`; bare bone where
-    that is under `minimum`), ``fixed`` (the study's thickness everywhere) or
-    ``gap-adaptive`` (half the local gap, clipped to [`minimum`, `maximum`]). `kinds` lists
-    the joint kinds that get cartilage. Either list None: the anatomy's region's
+    `mode` is ``gap-limited`` (the study's thickness, `thick` mm at the joints of the
+    kinds `thick_kinds` (a wrist's with the radius or ulna) and `thin` mm elsewhere,
+    limited to half the local gap less `LAYER_CLEARANCE_MM`; bare bone where that is
+    under `minimum`), ``fixed`` (the study's thickness everywhere) or ``gap-adaptive``
+    (half the local gap, clipped to [`minimum`, `maximum`]). `kinds` lists the joint kinds
+    that get cartilage. Either list None: the anatomy's region's
     (`Region.cartilage_joints`, `Region.thick_cartilage_joints`; `for_region`).
     """
 
     mode: str = GAP_LIMITED
-    radiocarpal: float = 0.8
-    intercarpal: float = 0.7
+    thick: float = 0.8
+    thin: float = 0.7
     minimum: float = 0.3
     maximum: float = 1.2
     kinds: tuple[str, ...] | None = None
@@ -104,17 +109,19 @@ class CartilageSpec:
             raise InputError(
                 f"cartilage: mode {self.mode!r}; expected one of {', '.join(map(repr, MODES))}"
             )
-        values = (self.radiocarpal, self.intercarpal, self.minimum, self.maximum)
+        values = (self.thick, self.thin, self.minimum, self.maximum)
         if not all(0.0 < v <= 5.0 for v in values) or self.minimum > self.maximum:
             raise InputError(
                 "cartilage: thicknesses must lie in (0, 5] mm with minimum <= maximum; got "
-                f"radiocarpal {self.radiocarpal}, intercarpal {self.intercarpal}, "
+                f"thick {self.thick}, thin {self.thin}, "
                 f"minimum {self.minimum}, maximum {self.maximum}"
             )
 
     @classmethod
     def from_dict(cls, table: dict) -> CartilageSpec:
-        """Return the spec from a plan's ``[cartilage]`` table (unknown keys refused)."""
+        """Return the spec from a plan's ``[cartilage]`` table (unknown keys refused; the
+        old names of `RENAMED_KEYS` read as their new ones, `renamed`)."""
+        table = renamed(table)
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(table) - known)
         if unknown:
@@ -137,7 +144,7 @@ class CartilageSpec:
 
     def nominal(self, kind: str) -> float:
         """Return the study's thickness (mm) for a joint of `kind`."""
-        return self.radiocarpal if kind in (self.thick_kinds or ()) else self.intercarpal
+        return self.thick if kind in (self.thick_kinds or ()) else self.thin
 
     def thickness(self, kind: str, gap: np.ndarray) -> np.ndarray:
         """Return the layer thickness (mm) at points of a joint of `kind` with local `gap`
@@ -149,6 +156,20 @@ class CartilageSpec:
         if self.mode == GAP_LIMITED:
             return np.minimum(self.nominal(kind), 0.5 * (gap - LAYER_CLEARANCE_MM))
         return np.full(np.shape(gap), self.nominal(kind))
+
+
+def renamed(table: Mapping[str, Any]) -> dict[str, Any]:
+    """Return a ``[cartilage]`` table with the old keys of `RENAMED_KEYS` under their new
+    names; raise `InputError` where a table gives a key under both."""
+    both = [old for old, new in RENAMED_KEYS.items() if old in table and new in table]
+    if both:
+        old = both[0]
+        raise InputError(
+            f"cartilage: {old} is the old name of {RENAMED_KEYS[old]}, and both are given; "
+            f"keep {RENAMED_KEYS[old]}",
+            key=(old,),
+        )
+    return {RENAMED_KEYS.get(key, key): value for key, value in table.items()}
 
 
 @dataclass(frozen=True)

@@ -62,8 +62,9 @@ class StepRecord:
         }
 
 
-#: The reference study's cartilage (0.8 mm radiocarpal, 0.7 mm intercarpal) where the
-#: joint space holds two layers, half of it where it does not (gap-limited).
+#: The reference study's cartilage (`CartilageSpec.thick`, 0.8 mm at a wrist's radiocarpal
+#: joints; `thin`, 0.7 mm, at the others) where the joint space holds two layers, half of
+#: it where it does not (gap-limited).
 DEFAULT_CARTILAGE = CartilageSpec()
 
 
