@@ -132,3 +132,33 @@ def test_the_cli_imports_a_folder_as_the_region_named(
     assert record["metadata"]["region"] == "knee" and list(record["bones"]) == ["tibia", "femur"]
     assert main(["anatomy", "import", str(knee_folder), "--region", "kne", "--out", str(out)]) == 2
     assert "unknown region 'kne'; did you mean 'knee'?" in capsys.readouterr().err
+
+
+def test_a_folder_written_by_anatomy_import_reads_back_as_the_region_it_records(
+    registry_with, registry, knee_folder, tmp_path
+):
+    from vsurgery.cli import main
+
+    with_knee = registry_with(KNEE)
+    assert with_knee.default_region().name == "wrist"  # the first in hook order
+    out = tmp_path / "knee"
+    assert (
+        main(["anatomy", "import", str(knee_folder), "--region", "knee", "--out", str(out)]) == 0
+    )
+
+    # Read back without --region: the knee it records, not the default wrist.
+    anatomy = load_anatomy(out, with_knee)
+    assert anatomy.region is with_knee.region("knee") and anatomy.metadata["region"] == "knee"
+    assert anatomy.names == ("tibia", "femur")
+    [joint] = anatomy.joints
+    assert joint.kind == "tibiofemoral" and joint.min_gap == pytest.approx(GAP_MM, abs=1e-6)
+    # Asked for, another region is taken instead (the wrist names neither bone).
+    with pytest.raises(InputError, match=r"bones\.tibia: not a bone's name; bones are radius"):
+        load_anatomy(out, with_knee, region="wrist")
+    # A recorded region that no plugin provides is named, not replaced by another.
+    with pytest.raises(
+        InputError,
+        match=r"its bones are recorded as of the region 'knee', which no installed plugin "
+        r"provides \(regions installed: none\)",
+    ):
+        load_anatomy(out, registry)

@@ -38,6 +38,7 @@ def vsurgery_importers() -> Iterator[Importer]:
         load=lazy("vsurgery.anatomy.surface_folder:load_folder"),
         accepts=_is_surface_folder,
         uses_region=True,
+        recorded_region=lazy("vsurgery.anatomy.surface_folder:recorded_region"),
     )
     yield Importer(
         name="label-map",

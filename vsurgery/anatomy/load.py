@@ -14,9 +14,9 @@ from typing import Any
 
 from vsurgery.anatomy.importers import SURFACE_SUFFIXES
 from vsurgery.anatomy.model import Anatomy
-from vsurgery.errors import InputError
+from vsurgery.errors import InputError, UnknownNameError
 from vsurgery.plugins.registry import Registry
-from vsurgery.plugins.types import Importer
+from vsurgery.plugins.types import Importer, Region
 
 
 def find_importer(source: str | Path, registry: Registry, importer: str | None = None) -> Importer:
@@ -64,10 +64,11 @@ def load_anatomy(
     """Return the anatomy read from `source` by the importer of `registry` that accepts it
     (or the one called `importer`), with `options` passed to it. An importer that names
     the bones of any region (`Importer.uses_region`) is given the `Region` called `region`,
-    else the registry's default one."""
+    else the one `source` records (`Importer.recorded_region`: a folder that ``vsurgery
+    anatomy import`` wrote), else the registry's default one."""
     chosen = find_importer(source, registry, importer)
     if chosen.uses_region:
-        options["region"] = registry.region(region) if region else registry.default_region()
+        options["region"] = _region(source, registry, chosen, region)
     elif region:
         raise InputError(
             f"{source}: the importer {chosen.name!r} names its own region; region "
@@ -79,3 +80,24 @@ def load_anatomy(
             f"importer {chosen.name!r} returned {type(anatomy).__name__}, not an Anatomy"
         )
     return anatomy
+
+
+def _region(
+    source: str | Path, registry: Registry, importer: Importer, name: str | None
+) -> Region | None:
+    """Return the region `importer` is to read `source` as: the one called `name`, else
+    the one `source` records, else the registry's default one."""
+    if name:
+        return registry.region(name)
+    recorded = importer.recorded_region(str(source))
+    if recorded is None:
+        return registry.default_region()
+    try:
+        return registry.region(recorded)
+    except UnknownNameError:
+        installed = ", ".join(registry.names(Region)) or "none"
+        raise InputError(
+            f"{source}: its bones are recorded as of the region {recorded!r}, which no "
+            f"installed plugin provides (regions installed: {installed}); install the "
+            "region's plugin, or give --region NAME to read them as another"
+        ) from None

@@ -47,9 +47,12 @@ BONE_NAME = re.compile(r"^[a-z][a-z0-9]*(?:-[a-z0-9]+)*$")
 
 def bone_name(spelling: str, region: Region | None) -> str | None:
     """Return the bone's name that `spelling` (a file's stem, a label) means in `region`
-    (its `Region.name_bone`), or None if it names none. Without a region, or one that
-    names bones as they are spelt: the spelling in lower case with its separators (space,
-    ``_``, ``.``) as ``-``, if that is a bone's name (``Block_A`` is ``block-a``)."""
+    (one of its `Region.bones` names itself; others its `Region.name_bone` reads), or
+    None if it names none. Without a region, or one that names bones as they are spelt:
+    the spelling in lower case with its separators (space, ``_``, ``.``) as ``-``, if that
+    is a bone's name (``Block_A`` is ``block-a``)."""
+    if region is not None and spelling in region.bones:
+        return spelling
     if region is not None and region.name_bone is not None:
         return region.name_bone(spelling)
     name = "-".join(w for w in re.split(r"[\s\-_.]+", spelling.strip().lower()) if w)

@@ -8,7 +8,8 @@ names to bone names (``{"seg_07.stl": "lunate"}``; a bone name of ``""`` or ``"i
 skips the file). A surface file that names no bone is reported in the log, never silently
 dropped; two files for one bone are an error. A folder written by ``vsurgery anatomy
 import`` holds ``anatomy.json``: its file names, frame, landmark points and metadata (the
-provenance) are read back with the surfaces.
+provenance) are read back with the surfaces, and the region it records is the one its
+bones are read as unless another is asked for (`recorded_region`).
 """
 
 from __future__ import annotations
@@ -245,6 +246,23 @@ def load_folder(
         log=log,
         require=require,
     )
+
+
+def recorded_region(source: str) -> str | None:
+    """Return the name of the region that the ``anatomy.json`` which ``vsurgery anatomy
+    import`` wrote in folder `source` records (its metadata's ``region``), or None where
+    the folder has none or it records none."""
+    path = Path(source) / "anatomy.json"
+    if not path.is_file():
+        return None
+    record = read_json(path, "import record")
+    record.check(ANATOMY_RECORD)
+    region = record.data.get("metadata", {}).get("region")
+    if region is not None and not isinstance(region, str):
+        raise record.error(
+            f"metadata.region is {region!r}; expected a region's name", ("metadata", "region")
+        )
+    return region
 
 
 def _exported_record(folder: Path, region: Region | None) -> dict | None:

@@ -340,6 +340,13 @@ class AcceptsSource(Protocol):
     def __call__(self, source: str, /) -> bool: ...
 
 
+class RecordedRegion(Protocol):
+    """Return the name of the region `source` says its bones are of (a folder that
+    ``vsurgery anatomy import`` wrote records it), or None when it says none."""
+
+    def __call__(self, source: str, /) -> str | None: ...
+
+
 class PlaceImplant(Protocol):
     """Propose the family's default placement on `construct`."""
 
@@ -451,6 +458,10 @@ def _accepts_nothing(source: str, /) -> bool:
     return False
 
 
+def _records_no_region(source: str, /) -> str | None:
+    return None
+
+
 def _other_joint(a: str, b: str, /) -> str:
     return "other"
 
@@ -517,14 +528,16 @@ class Importer(Descriptor):
     SOURCE`` can pick the importer without being told.
 
     An importer that names the bones of any region (a folder of files, a label map) sets
-    `uses_region`: `load_anatomy` then passes it ``region=``, the `Region` asked for (or
-    the registry's default one, `Registry.default_region`; None when none is installed), to
-    name the bones with and to hand to `vsurgery.anatomy.checks.checked_anatomy`.
+    `uses_region`: `load_anatomy` then passes it ``region=``, the `Region` asked for (else
+    the one `recorded_region(source)` names, else the registry's default one,
+    `Registry.default_region`; None when none is installed), to name the bones with and to
+    hand to `vsurgery.anatomy.checks.checked_anatomy`.
     """
 
     load: LoadAnatomy = field(repr=False)
     accepts: AcceptsSource = field(repr=False, default=_accepts_nothing)
     uses_region: bool = False
+    recorded_region: RecordedRegion = field(repr=False, default=_records_no_region)
 
 
 @dataclass(frozen=True, kw_only=True)
