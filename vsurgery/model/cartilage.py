@@ -25,16 +25,14 @@ from vsurgery.errors import ModelError
 from vsurgery.fe.elements import ELEMENT_TYPES
 from vsurgery.fe.meshes import element_volumes
 from vsurgery.geometry.collision import closest_points, signed_distance
-from vsurgery.model.parts import MeshedPart
+from vsurgery.model.parts import ON_PATCH_MM, MeshedPart
 from vsurgery.model.quality import DEGENERATE, element_jacobians
 from vsurgery.surgery.state.cartilage import CartilageLayer
 
 C3D15 = ELEMENT_TYPES["C3D15"]
-#: A boundary face of the meshed bone is on a layer's patch when its centre lies this close
-#: to the layer's base, mm (the bone's mesh follows its surface within the meshing envelope;
-#: a face across the patch's outline has its centre a good part of an edge away).
-ON_PATCH_MM = 0.3
-#: ... and its normal within this angle of the layer's direction there, deg.
+#: A boundary face of the meshed bone is on a layer's patch when its centre lies within
+#: `ON_PATCH_MM` of the layer's base and its normal within this angle of the layer's
+#: direction there, deg.
 FACING_DEG = 60.0
 #: The space left between the tops of a joint's two layers at least, mm.
 CLEARANCE_MM = 0.05

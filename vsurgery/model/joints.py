@@ -30,6 +30,7 @@ from scipy.spatial import cKDTree
 
 from vsurgery.errors import ModelError
 from vsurgery.model.builder import ModelBuilder
+from vsurgery.model.parts import ON_PATCH_MM
 from vsurgery.surgery.state.ligaments import GRAZE_MM, segment_crossings
 
 CONTACT = "contact"
@@ -38,9 +39,6 @@ FUSED = "fused"
 SPRINGS = "springs"
 NONE = "none"
 TREATMENTS = (CONTACT, TIE, FUSED, SPRINGS, NONE)
-#: A bone's boundary face is on a joint's patch when its centre lies this close to the
-#: patch of the bone's surface, mm.
-ON_PATCH_MM = 0.3
 
 
 @dataclass(frozen=True)

@@ -32,6 +32,11 @@ from vsurgery.model.cortex import cancellous_core
 from vsurgery.model.tetmesh import TetMesh, boundary_faces, refine, tetrahedralize
 
 C3D10 = ELEMENT_TYPES["C3D10"]
+#: A boundary face of a meshed bone is on a patch of the bone's surface (a joint's, a
+#: cartilage layer's base) when its centre lies this close to the patch, mm: the mesh
+#: follows the surface within the meshing envelope, and a face across the patch's outline
+#: has its centre a good part of an edge away.
+ON_PATCH_MM = 0.3
 #: Bumped whenever meshing changes what it returns for the same inputs (stale cache
 #: entries are then never read).
 MESHING_VERSION = "1"
