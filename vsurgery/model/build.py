@@ -37,7 +37,7 @@ from vsurgery.fe.model import FEModel, Step
 from vsurgery.model.builder import ModelBuilder
 from vsurgery.model.cartilage import assign_faces, mesh_layer, separate
 from vsurgery.model.implants import BOND_MM, ImplantSettings, model_implant, screw_body
-from vsurgery.model.joints import CONTACT, TIE, JointSettings, model_joint, treatments
+from vsurgery.model.joints import CONTACT, TIE, JointContactSettings, model_joint, treatments
 from vsurgery.model.ligaments import SPRINGS_PER_LIGAMENT, add_ligament
 from vsurgery.model.materials import CARTILAGE_E, MaterialLibrary
 from vsurgery.model.parts import MeshJob, mesh_parts
@@ -70,7 +70,7 @@ class ModelSettings:
     cartilage_rows : rows of wedges through a cartilage layer's thickness
     springs_per_ligament : parallel springs each ligament is spread over
     materials : the material of each tissue (`MaterialLibrary`)
-    joints : contact and tie settings of the joints (`JointSettings`)
+    joints : contact and tie settings of the joints (`JointContactSettings`)
     implants : the plate-bone contact (`ImplantSettings`)
     joint_model : the name of the `JointModel` plugin to use; "auto" takes the one whose
         region is the anatomy's (none found: the defaults alone), "none" none
@@ -84,7 +84,7 @@ class ModelSettings:
     cartilage_rows: int = 2
     springs_per_ligament: int = SPRINGS_PER_LIGAMENT
     materials: MaterialLibrary = field(default_factory=MaterialLibrary.study)
-    joints: JointSettings = field(default_factory=JointSettings)
+    joints: JointContactSettings = field(default_factory=JointContactSettings)
     implants: ImplantSettings = field(default_factory=ImplantSettings)
     joint_model: str = "auto"
     workers: int | None = None

@@ -42,7 +42,7 @@ TREATMENTS = (CONTACT, TIE, FUSED, SPRINGS, NONE)
 
 
 @dataclass(frozen=True)
-class JointSettings:
+class JointContactSettings:
     """Contact and tie settings of the joints.
 
     friction : Coulomb coefficient between cartilage layers (the study: 0.02)
@@ -92,7 +92,7 @@ def model_joint(
     builder: ModelBuilder,
     joint,
     treatment: str,
-    settings: JointSettings,
+    settings: JointContactSettings,
     cartilage_e: float,
 ) -> dict | None:
     """Add the interactions of `joint` as `treatment` says; return what model.json says
