@@ -26,7 +26,6 @@ import numpy as np
 import trimesh
 
 from vsurgery.errors import ModelError
-from vsurgery.fe.elements import ELEMENT_TYPES
 from vsurgery.fe.model import (
     Boundary,
     ContactPair,
@@ -46,11 +45,9 @@ from vsurgery.fe.model import (
 )
 from vsurgery.geometry.collision import closest_points
 from vsurgery.geometry.transforms import unit
-from vsurgery.model.cartilage import CartilageMesh
+from vsurgery.model.cartilage import C3D15, CartilageMesh
 from vsurgery.model.parts import MeshedPart
 
-C3D10 = ELEMENT_TYPES["C3D10"]
-C3D15 = ELEMENT_TYPES["C3D15"]
 #: Wedge face S2, the top of a cartilage layer.
 TOP_FACE = 1
 
