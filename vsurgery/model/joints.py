@@ -30,6 +30,7 @@ from scipy.spatial import cKDTree
 
 from vsurgery.errors import ModelError
 from vsurgery.model.builder import ModelBuilder
+from vsurgery.model.parts import ON_PATCH_MM
 from vsurgery.surgery.state.ligaments import GRAZE_MM, segment_crossings
 
 CONTACT = "contact"
@@ -38,13 +39,10 @@ FUSED = "fused"
 SPRINGS = "springs"
 NONE = "none"
 TREATMENTS = (CONTACT, TIE, FUSED, SPRINGS, NONE)
-#: A bone's boundary face is on a joint's patch when its centre lies this close to the
-#: patch of the bone's surface, mm.
-ON_PATCH_MM = 0.3
 
 
 @dataclass(frozen=True)
-class JointSettings:
+class JointContactSettings:
     """Contact and tie settings of the joints.
 
     friction : Coulomb coefficient between cartilage layers (the study: 0.02)
@@ -94,7 +92,7 @@ def model_joint(
     builder: ModelBuilder,
     joint,
     treatment: str,
-    settings: JointSettings,
+    settings: JointContactSettings,
     cartilage_e: float,
 ) -> dict | None:
     """Add the interactions of `joint` as `treatment` says; return what model.json says
