@@ -21,15 +21,16 @@ import numpy as np
 import scipy.sparse as sp
 
 from vsurgery.errors import ModelError
+from vsurgery.fe.materials import LINEAR_ELASTIC, NEO_HOOKEAN
 from vsurgery.solvers.embedded import constitutive
 from vsurgery.solvers.embedded.shape import SHAPES, Shape
 
 #: Bytes of element arrays one chunk may hold (about 6 arrays of this size are alive).
 CHUNK_BYTES = 64 * 2**20
 
-SMALL_STRAIN = "linear-elastic"
+#: The laws: the core's two material models, and linear elasticity at finite strain.
+SMALL_STRAIN = LINEAR_ELASTIC
 SAINT_VENANT_KIRCHHOFF = "saint-venant-kirchhoff"
-NEO_HOOKEAN = "neo-hookean"
 
 
 @dataclass(frozen=True)

@@ -90,7 +90,7 @@ STRAIN_FREE_PASSES = 3
 FIRST_TOUCH = 1e-3
 
 
-def closest_points(points: np.ndarray, tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def nearest_on_triangles(points: np.ndarray, tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Return (closest point (m, 3), barycentric weights (m, 3)) on triangles `tri`
     (m, 3, 3) of `points` (m, 3): the projection when it falls inside, else the nearest
     point of the three edges."""
@@ -159,7 +159,7 @@ def project(points: np.ndarray, x: np.ndarray, triangles: np.ndarray, radius: fl
     valid = np.isfinite(dist)
     cand = np.where(valid, cand, 0)
     flat = cand.ravel()
-    q, w = closest_points(np.repeat(points, k, axis=0), tri_x[flat])
+    q, w = nearest_on_triangles(np.repeat(points, k, axis=0), tri_x[flat])
     gap = np.linalg.norm(q - np.repeat(points, k, axis=0), axis=1).reshape(m, k)
     gap = np.where(valid, gap, np.inf)
     choice = np.argmin(gap, axis=1)
