@@ -22,7 +22,7 @@ from vsurgery.report.comparison import BASELINE, HEALTHY, peak, solved
 
 #: The views of the von Mises maps: (title, the global axes drawn horizontal and vertical;
 #: the third is the depth, drawn back to front).
-VIEWS = (("view along x", (1, 2)), ("view along y", (0, 2)))
+PROJECTIONS = (("view along x", (1, 2)), ("view along y", (0, 2)))
 #: The colour map of stress.
 STRESS_MAP = "inferno"
 
@@ -201,10 +201,10 @@ def _maps(results, out_dir: Path, folder: Path) -> dict[str, Path]:
         name = f"von-mises-{construct}-{case}"
         path = folder / f"{name}.png"
         if not path.exists():
-            figure, axes = plt.subplots(1, len(VIEWS), figsize=(8.0, 3.8))
+            figure, axes = plt.subplots(1, len(PROJECTIONS), figsize=(8.0, 3.8))
             tri = s["triangles"]
             value = s["von_mises"][tri].mean(axis=1)
-            for ax, (title, (i, j)) in zip(axes, VIEWS, strict=True):
+            for ax, (title, (i, j)) in zip(axes, PROJECTIONS, strict=True):
                 depth_axis = 3 - i - j
                 order = np.argsort(s["points"][tri][:, :, depth_axis].mean(axis=1))
                 polygons = s["points"][tri[order]][:, :, [i, j]]
