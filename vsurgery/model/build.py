@@ -48,9 +48,13 @@ MESH_SIZE_RANGE = (0.5, 5.0)
 #: Rounds of thinning two layers of a joint apart where their tops still meet.
 SEPARATION_ROUNDS = 3
 #: The step's stabilisation (`vsurgery.fe.model.Step`): bones that only cartilage contact
-#: and ligaments hold are held by springs of this share of their stiffness while their
-#: joints close, ramped off by the step's end.
-STABILISATION = 1e-4
+#: and ligaments hold are held by viscous dampers of this share of their mean diagonal
+#: stiffness while the load ramps up, then settled at the full load. About the stiffness
+#: of the cartilage that carries them: at 1e-4 (400 times that) the coarse dorsal
+#: construct's ramp converged, but its dampers still carried 95% of the load at its end,
+#: and settling crept (89% two increments later); at 2.5e-7 they carried 49% at the
+#: ramp's end and 18% four settling increments later.
+STABILISATION = 2.5e-7
 #: The step's force tolerance (`vsurgery.fe.model.Step`), a share of the largest nodal
 #: force: cartilage contact on faceted layers stalled at 1e-4 of it (a contact point's
 #: force turning on and off), some 1e-6 of the applied load; CalculiX's default is 5e-3 of
