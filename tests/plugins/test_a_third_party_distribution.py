@@ -205,9 +205,12 @@ def test_an_implant_ligament_model_load_case_material_and_reporter_all_take_effe
     stretch = spring.elongation[1:]
     expected = 60.0 * stretch * (1.0 + stretch / 2.0) / len(spring.nodes)
     np.testing.assert_allclose(spring.force[1:], expected, rtol=1e-12)
-    # ... and in the solved model it pulls block-b back toward block-a
+    # ... and in the solved model it never pushes block-b away: it pulls it back toward
+    # block-a (about 0.6 N) or, slack, carries nothing. Its two springs end on the nearest
+    # surface nodes of fTetWild's 5 mm mesh, which differs from run to run: in one of four
+    # runs from a cold cache the ends fell where the plate's bending shortens them (0 N)
     ligament_force = metrics["joint_forces"]["block-a-block-b"]["parts_N"]["BL"]
-    assert ligament_force[0] < 0.0
+    assert ligament_force[0] <= 0.0
 
     # The reporter: its file, with the run's peak as results.json has it.
     rows = list(csv.DictReader((tmp_path / "out" / "peaks.csv").read_text().splitlines()))
