@@ -354,7 +354,7 @@ def _springs(model: FEModel, nodes: np.ndarray, nlgeom: bool, say) -> Springs | 
                 np.array([-c.stiffness, c.stiffness]),
             )
         )
-        say(f"rigid connectors {c.name!r}: {len(c)} links, penalty stiffness {c.stiffness:g} N/mm")
+        say(f"  rigid connectors {c.name!r}: {len(c)} links, penalty {c.stiffness:g} N/mm")
     if not groups:
         return None
     return Springs(groups, nodes, follow=nlgeom)
@@ -385,7 +385,7 @@ def _contacts(
         )
         pairs.append(cp)
         say(
-            f"contact {pair.name!r}: {len(cp)} slave Gauss points on "
+            f"  contact {pair.name!r}: {len(cp)} slave Gauss points on "
             f"{cp.master_triangles} master triangles; "
             + (
                 f"penalty {interaction.stiffness:g} MPa/mm"
@@ -426,7 +426,7 @@ def _ties(model: FEModel, nodes: np.ndarray, say):
         fresh = ~slaves[s]
         if (~fresh).any():
             say(
-                f"tie {tie.name!r}: {int((~fresh).sum())} slave nodes already tied "
+                f"  tie {tie.name!r}: {int((~fresh).sum())} slave nodes already tied "
                 "elsewhere, kept there"
             )
         s, m, w = s[fresh], m[fresh], w[fresh]
@@ -436,7 +436,7 @@ def _ties(model: FEModel, nodes: np.ndarray, say):
         keep = sp.diags((~np.isin(np.arange(n), s)).astype(float))
         C = (keep @ C + tie_matrix @ C).tolil()
         say(
-            f"tie {tie.name!r}: {len(s)} of {len(slave_nodes)} slave nodes bound exactly to "
+            f"  tie {tie.name!r}: {len(s)} of {len(slave_nodes)} slave nodes bound exactly to "
             f"the master faces (within {tie.tolerance:g} mm)"
         )
     C = C.tocsr()
