@@ -228,9 +228,12 @@ def run_step(
                 progress.stab_scale *= cut
                 settling_step = _settling_step(settling_step, 0.5)
             dt_done = 0.0  # the retry starts from the converged state
-            progress.say(
-                f"step {step.name!r}: increment to t = {t + dt:.4g} s failed ({why}); cutting back"
+            what = (
+                f"settling increment at t = {t:.4g} s"
+                if retry
+                else f"increment to t = {t + dt:.4g} s"
             )
+            progress.say(f"step {step.name!r}: {what} failed ({why}); cutting back")
             dt *= 0.25
             if dt < step.minimum_increment * (1 - 1e-9):
                 error = SolverError(
