@@ -76,6 +76,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         level=logging.DEBUG if args.debug else logging.WARNING,
         format="vsurgery: %(levelname)s: %(message)s",
     )
+    if not args.debug:
+        # trimesh's own warnings are about its internals (a slow fallback and its
+        # traceback, logged when a signal interrupted one of its loops), not the user's input
+        logging.getLogger("trimesh").setLevel(logging.ERROR)
     try:
         with _warnings_in_one_line(args.debug):
             return run_interruptibly(lambda: _run(args))
