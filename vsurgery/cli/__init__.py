@@ -167,29 +167,16 @@ def registry_from(args: argparse.Namespace):  # -> Registry, imported lazily
     return Registry(get_plugin_manager(blocked=args.block))
 
 
-class _ProgressHandler(logging.StreamHandler):
-    """Write log records to whatever `sys.stderr` is when they are emitted."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.setFormatter(logging.Formatter("vsurgery: %(message)s"))
-
-    @property
-    def stream(self):
-        return sys.stderr
-
-    @stream.setter
-    def stream(self, value) -> None:  # the base class sets it; stderr is looked up instead
-        pass
-
-
 def show_solver_progress() -> None:
     """Print each solver increment on stderr as it converges (a wrist takes minutes);
     under ``--debug`` every Newton iteration is shown already."""
     logger = logging.getLogger("vsurgery.solvers")
     if logger.getEffectiveLevel() <= logging.INFO:
         return
-    logger.handlers = [h for h in logger.handlers if not isinstance(h, _ProgressHandler)]
-    logger.addHandler(_ProgressHandler())
+    handler = logging.StreamHandler()  # today's sys.stderr: replace an earlier call's
+    handler.set_name("vsurgery-progress")
+    handler.setFormatter(logging.Formatter("vsurgery: %(message)s"))
+    logger.handlers = [h for h in logger.handlers if h.get_name() != "vsurgery-progress"]
+    logger.addHandler(handler)
     logger.setLevel(logging.INFO)
     logger.propagate = False

@@ -224,7 +224,7 @@ def run_study(
     """Run every run of `study` (cached ones are read), copy their files under
     ``out/runs/ID/`` and return results.json's data (see the module)."""
     study.check(registry)
-    say = progress or _progress()
+    say = progress or _say
     constructs = Constructs(study, registry)
     specs = expand(study)
     store = cache_folder() / RUNS_FOLDER
@@ -344,11 +344,7 @@ def _link_or_copy(source: Path, target: Path) -> None:
         shutil.copy2(source, target)
 
 
-def _progress() -> Callable[[str], None]:
-    """Return a progress printer: lines on stderr (a terminal's or a log's: a study runs
-    for many minutes, and a batch job's log should say where it is too)."""
-
-    def say(message: str) -> None:
-        print(message, file=sys.stderr, flush=True)
-
-    return say
+def _say(message: str) -> None:
+    """Print a progress line on stderr (a terminal's or a batch job's log: a study runs for
+    many minutes)."""
+    print(message, file=sys.stderr, flush=True)

@@ -194,9 +194,9 @@ def run_step(
             dt = min(dt, step.maximum_increment)
             lam = 1.0
             carried = _stab_load(c, progress, u, u_last, forces)
-            cut = cut**0.5 if retry else _settling_cut(c, u - u_last, settling_step)
+            moved = np.linalg.norm(u - u_last, axis=1) * c.stab_nodes  # mm, held bodies only
+            cut = cut**0.5 if retry else _settling_cut(float(moved.max()), settling_step)
             progress.stab_scale = max(progress.stab_scale / cut, WEAKEST_SETTLING)
-            moved = np.linalg.norm(u - u_last, axis=1) * c.stab_nodes
             progress.say(
                 f"step {step.name!r}: settling at the full load, the stabilisation "
                 f"carrying {100 * carried:.2f}% of it ({c.part_at(int(moved.argmax()))} "
@@ -343,12 +343,11 @@ def _stab_load(
     return net / load
 
 
-def _settling_cut(c: CompiledModel, du: np.ndarray, step_mm: float) -> float:
+def _settling_cut(moved_mm: float, step_mm: float) -> float:
     """What the next settling increment divides the dampers by, after the held bodies
-    moved by `du` (n, 3), mm, in the last: `step_mm` over that, within 1 and
+    moved at most `moved_mm` in the last: `step_mm` over that, within 1 and
     `SETTLING_CUT`."""
-    moved = float(np.linalg.norm(du[c.stab_nodes], axis=1).max(initial=0.0))
-    return float(np.clip(step_mm / max(moved, 1e-12), 1.0, SETTLING_CUT))
+    return float(np.clip(step_mm / max(moved_mm, 1e-12), 1.0, SETTLING_CUT))
 
 
 def _settled(
