@@ -167,16 +167,31 @@ def registry_from(args: argparse.Namespace):  # -> Registry, imported lazily
     return Registry(get_plugin_manager(blocked=args.block))
 
 
+class _ProgressHandler(logging.StreamHandler):
+    """Write log records to whatever `sys.stderr` is when they are emitted (a handler
+    bound to the stderr of the first call would keep writing there: in one process, as
+    the tests run the CLI, later calls find the logger set up and add none)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.setFormatter(logging.Formatter("vsurgery: %(message)s"))
+
+    @property
+    def stream(self):
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value) -> None:  # the base class sets it; stderr is looked up instead
+        pass
+
+
 def show_solver_progress() -> None:
     """Print each solver increment on stderr as it converges (a wrist takes minutes);
     under ``--debug`` every Newton iteration is shown already."""
     logger = logging.getLogger("vsurgery.solvers")
     if logger.getEffectiveLevel() <= logging.INFO:
         return
-    handler = logging.StreamHandler()  # today's sys.stderr: replace an earlier call's
-    handler.set_name("vsurgery-progress")
-    handler.setFormatter(logging.Formatter("vsurgery: %(message)s"))
-    logger.handlers = [h for h in logger.handlers if h.get_name() != "vsurgery-progress"]
-    logger.addHandler(handler)
+    logger.handlers = [h for h in logger.handlers if not isinstance(h, _ProgressHandler)]
+    logger.addHandler(_ProgressHandler())
     logger.setLevel(logging.INFO)
     logger.propagate = False
