@@ -46,6 +46,13 @@ LATE_FORCE_FACTOR = 4.0
 #: cancel in it): the increment has converged whatever the tolerances above say.
 ROUNDING = 1e-12
 MAX_ITERATIONS = 25
+#: An increment whose force residual is still above `STAGNATION_FACTOR` times its (widened)
+#: tolerance after `STAGNATION_ITERATIONS` iterations is cut back rather than iterated to
+#: `MAX_ITERATIONS`: on the coarse wrist a settling increment that converged in 18
+#: iterations was at 2.3 times its tolerance after 12, and one at 27 times went on for 13
+#: more (5 minutes) before an element turned inside out.
+STAGNATION_ITERATIONS = 12
+STAGNATION_FACTOR = 10.0
 
 
 class Diverged(Exception):
@@ -174,6 +181,15 @@ def solve_increment(
                 return u, iteration - 1, force_error, new_states, extras, work
             if force_error > 1e6 * scale_force:
                 raise Diverged(f"the residual grew to {force_error:.3g} N")
+            if (
+                iteration > STAGNATION_ITERATIONS
+                and force_error > STAGNATION_FACTOR * allowed * scale_force
+            ):
+                raise Diverged(
+                    f"the residual is still {force_error:.3g} N, "
+                    f"{force_error / (allowed * scale_force):.0f} times its tolerance, after "
+                    f"{iteration - 1} iterations (largest in {c.part_at(_worst(c, R, free))})"
+                )
         K = tangent if c.T is None else (c.T.T @ tangent @ c.T).tobsr((3, 3))
         tangent = None  # only the reduced system is needed from here
         # the prescribed part of the correction: all of it on the first, none after
@@ -211,7 +227,7 @@ def solve_increment(
             progress.first_correction = (dq, dt)
         progress.timer.add("linear solves", t0)
         progress.solve_records.append(record)
-        worst = np.abs(c.expand(np.where(free, R, 0.0))).max(axis=1).argmax()
+        worst = _worst(c, R, free)
         progress.say(
             f"  iteration {iteration}: force residual {force_error:.3e} N "
             f"(tolerance {allowed * scale_force:.1e} N, largest in {c.part_at(worst)})"
@@ -242,6 +258,11 @@ def solve_increment(
             progress.say(f"    line search: step {alpha:.2f} of the correction")
         last_dq = dq * alpha
     raise Diverged(f"no convergence in {MAX_ITERATIONS} iterations")
+
+
+def _worst(c: CompiledModel, R: np.ndarray, free: np.ndarray) -> int:
+    """Return the node with the largest force residual `R` (reduced) at the `free` unknowns."""
+    return int(np.abs(c.expand(np.where(free, R, 0.0))).max(axis=1).argmax())
 
 
 def _start(c: CompiledModel, progress: Progress, u0, guess, args):

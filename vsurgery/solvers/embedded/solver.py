@@ -21,7 +21,10 @@ An increment that does not converge (too many iterations, a growing residual, an
 turned inside out, a failed linear solve) is cut back to a quarter, down to the step's
 minimum increment; then the solve stops with a `SolverError` that names the increment and
 keeps the last converged state (`SolverError.last_converged`). An increment that converged
-in few iterations lets the next one grow by half, up to the step's maximum.
+in few iterations lets the next one grow by half, up to the step's maximum. A settling
+increment (at the full load, the model's viscous dampers cut: `SETTLING_CUT`) that fails is
+not cut back in time, since it has none: its dampers are restored and cut by less, and
+`MAX_SETTLING_FAILURES` failures in a row stop the solve.
 
 Ties are exact: each tied slave node is eliminated, its displacement interpolated from the
 master face's nodes. Rigid connectors are penalty springs of the model's stated stiffness.
@@ -109,6 +112,10 @@ SETTLING_CUT = 8.0
 SETTLING_STEP_MM = 0.2
 SETTLING_STEP_RANGE = (0.05, 3.2)
 EASY_SETTLING = 8
+#: Settling stops with an error after this many settling increments failed in a row, each
+#: with the dampers cut by the square root of the cut before (a joint that crushes a
+#: cartilage layer whatever the cut: the coarse dorsal wrist's capitate-trapezoid).
+MAX_SETTLING_FAILURES = 3
 #: The weakest the dampers are made while settling, as a share of the step's own.
 WEAKEST_SETTLING = 1e-6
 #: The weakest the stabilisation is made to meet `ENERGY_BOUND`, as a share of its initial
@@ -175,6 +182,7 @@ def run_step(
     settling = 0
     dt_done = 0.0  # the last converged increment's, 0 until one has (no predictor)
     retry, cut = False, SETTLING_CUT
+    failures = 0  # settling increments failed in a row
     settling_step = SETTLING_STEP_MM
     while t < step.time * (1 - 1e-12) or (
         c.viscous and c.stab_nodes.any() and not _settled(c, progress, u, u_last, forces)
@@ -223,17 +231,29 @@ def run_step(
             )
         except (Diverged, SolverError) as why:
             progress.increments.append(Increment(step.name, t + dt, dt, MAX_ITERATIONS, False))
+            dt_done = 0.0  # the retry starts from the converged state
             retry = t >= step.time * (1 - 1e-12)
             if retry:  # settling: the dampers were cut too far
+                failures += 1
                 progress.stab_scale *= cut
                 settling_step = _settling_step(settling_step, 0.5)
-            dt_done = 0.0  # the retry starts from the converged state
-            what = (
-                f"settling increment at t = {t:.4g} s"
-                if retry
-                else f"increment to t = {t + dt:.4g} s"
+                progress.say(
+                    f"step {step.name!r}: settling increment at t = {t:.4g} s failed ({why}); "
+                    "the dampers restored, to be cut by less"
+                )
+                if failures >= MAX_SETTLING_FAILURES:
+                    carried = _stab_load(c, progress, u, u_last, forces)
+                    error = SolverError(
+                        f"step {step.name!r}: settling at the full load failed {failures} "
+                        f"times in a row ({why}), the stabilisation still carrying "
+                        f"{100 * carried:.2f}% of the load" + _free_hint(c, u)
+                    )
+                    error.last_converged = _solution(c, progress, u, states)
+                    raise error from None
+                continue
+            progress.say(
+                f"step {step.name!r}: increment to t = {t + dt:.4g} s failed ({why}); cutting back"
             )
-            progress.say(f"step {step.name!r}: {what} failed ({why}); cutting back")
             dt *= 0.25
             if dt < step.minimum_increment * (1 - 1e-9):
                 error = SolverError(
@@ -260,7 +280,7 @@ def run_step(
             guess = u_new
             continue
         guess = None
-        retry = False
+        retry, failures = False, 0
         progress.solid_energy += work
         progress.internal = extras["internal"]
         u_last, u, states = u, u_new, states_new
