@@ -1,6 +1,7 @@
 """The Solution every solver returns, and its solution.vtu / solution.json writers."""
 
 import json
+import pickle
 
 import meshio
 import numpy as np
@@ -87,3 +88,18 @@ def test_a_solution_of_another_model_is_refused(tmp_path):
     )
     with pytest.raises(ModelError, match="stress blocks"):
         write_solution_vtu(smaller, solution, tmp_path / "x.vtu")
+
+
+def test_a_solution_pickles_whole_and_read_only():
+    # a study's workers send solutions between processes, scripts keep them on disk
+    solution = a_solution(two_block_model())
+    back = pickle.loads(pickle.dumps(solution))
+    np.testing.assert_array_equal(back.displacement, solution.displacement)
+    np.testing.assert_array_equal(back.stress[1], solution.stress[1])
+    assert back.contact["c"].normal_force == 4.0
+    assert back.spring_forces["lig"].tolist() == [3.0]
+    assert [i.iterations for i in back.increments] == [3] and back.log == solution.log
+    with pytest.raises(TypeError):
+        back.contact["d"] = back.contact["c"]  # still read-only
+    with pytest.raises(ValueError, match="read-only"):
+        back.displacement[0, 0] = 1.0

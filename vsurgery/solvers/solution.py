@@ -11,7 +11,7 @@ CalculiX's ``.frd`` order; tensor shear components, not engineering strains).
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from types import MappingProxyType
 
@@ -33,6 +33,10 @@ def tensor(voigt: np.ndarray) -> np.ndarray:
     for k, (i, j) in enumerate(_VOIGT):
         full[..., i, j] = full[..., j, i] = voigt[..., k]
     return full
+
+
+def _rebuild_solution(values: dict) -> Solution:
+    return Solution(**values)
 
 
 def von_mises(stress: np.ndarray) -> np.ndarray:
@@ -150,6 +154,16 @@ class Solution:
         set_(self, "log", tuple(self.log))
         if not len(self.displacement) == len(self.nodal_stress) == len(self.reaction_forces):
             raise ModelError("solution: displacement, nodal stress and reactions differ in size")
+
+    def __reduce__(self):
+        """Pickle as the constructor's arguments (the read-only mappings are not
+        picklable themselves): a solution crosses processes (a study's workers) and is
+        kept on disk by scripts."""
+        values = {
+            f.name: dict(v) if isinstance(v := getattr(self, f.name), MappingProxyType) else v
+            for f in fields(self)
+        }
+        return (_rebuild_solution, (values,))
 
     @property
     def von_mises(self) -> np.ndarray:
