@@ -71,7 +71,11 @@ class ModelSettings:
         and a 1.5 mm plate need a finer mesh than the bones to bend)
     envelope : how far the meshed surfaces may lie from the construct's, mm
     cortex : the cortical shell's thickness, mm (the study: 2.6)
-    cartilage_rows : rows of wedges through a cartilage layer's thickness
+    cartilage_rows : rows of quadratic wedges through a cartilage layer's thickness (one:
+        two rows of the coarse wrist's 0.35 to 0.8 mm layers on 5 mm faces are wedges 15
+        to 30 times wider than thick, and the narrow joints' crushed under the grip; the
+        coarse dorsal construct's capitate-trapezoid wedges turned inside out while it
+        settled with 18% of the load still on the dampers, where one row settled it)
     springs_per_ligament : parallel springs each ligament is spread over
     materials : the material of each tissue (`MaterialLibrary`)
     joints : contact and tie settings of the joints (`JointContactSettings`)
@@ -85,7 +89,7 @@ class ModelSettings:
     implant_mesh_size: float = 0.8
     envelope: float = 0.1
     cortex: float = 2.6
-    cartilage_rows: int = 2
+    cartilage_rows: int = 1
     springs_per_ligament: int = SPRINGS_PER_LIGAMENT
     materials: MaterialLibrary = field(default_factory=MaterialLibrary.study)
     joints: JointContactSettings = field(default_factory=JointContactSettings)
