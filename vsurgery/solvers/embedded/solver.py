@@ -108,13 +108,14 @@ SETTLING_CUT = 8.0
 #: within `SETTLING_STEP_RANGE`: held at 0.2 mm, the coarse wrist's carpus crept from 95%
 #: of the load on its dampers to 83% in three increments, since each moved it 0.2 mm and
 #: so left the dampers as they were. After an increment that failed to converge the
-#: dampers are restored and cut by the square root of that, and the step halved.
+#: dampers are restored and cut by less (`_retry_cut`), and the step halved.
 SETTLING_STEP_MM = 0.2
 SETTLING_STEP_RANGE = (0.05, 3.2)
 EASY_SETTLING = 8
 #: Settling stops with an error after this many settling increments failed in a row, each
-#: with the dampers cut by the square root of the cut before (a joint that crushes a
-#: cartilage layer whatever the cut: the coarse dorsal wrist's capitate-trapezoid).
+#: solved again with the dampers cut by less (`_retry_cut`): a joint that crushes a
+#: cartilage layer whatever the cut (the coarse dorsal wrist's capitate-trapezoid, with two
+#: rows of wedges).
 MAX_SETTLING_FAILURES = 3
 #: The weakest the dampers are made while settling, as a share of the step's own.
 WEAKEST_SETTLING = 1e-6
@@ -203,7 +204,7 @@ def run_step(
             lam = 1.0
             carried = _stab_load(c, progress, u, u_last, forces)
             moved = np.linalg.norm(u - u_last, axis=1) * c.stab_nodes  # mm, held bodies only
-            cut = cut**0.5 if retry else _settling_cut(float(moved.max()), settling_step)
+            cut = _retry_cut(cut) if retry else _settling_cut(float(moved.max()), settling_step)
             progress.stab_scale = max(progress.stab_scale / cut, WEAKEST_SETTLING)
             progress.say(
                 f"step {step.name!r}: settling at the full load, the stabilisation "
@@ -305,6 +306,15 @@ def run_step(
             growth = 2.0 if its <= EASY_SETTLING else 0.5 if its > 2 * EASY_SETTLING else 1.0
             settling_step = _settling_step(settling_step, growth)
     return u, states
+
+
+def _retry_cut(cut: float) -> float:
+    """What a settling increment that failed after dividing the dampers by `cut` divides
+    them by when solved again: the square root of it, or half of it where that is less
+    (under 4; below 2 the dampers are made stiffer than before the failed increment, the
+    bodies let move less): on the coarse healthy wrist a settling increment that left the
+    dampers as they were failed, and solved again as it was it would fail again."""
+    return cut**0.5 if cut >= 4.0 else cut / 2.0
 
 
 def _settling_step(step_mm: float, factor: float) -> float:
