@@ -16,6 +16,8 @@ from vsurgery.model.materials import CARTILAGE_E
 from vsurgery.model.summary import model_summary
 from vsurgery.plugins.manager import get_plugin_manager
 from vsurgery.plugins.registry import Registry
+from vsurgery.report.evaluation import screw_sections
+from vsurgery.solvers.solution import Solution
 from vsurgery.surgery.state.ligaments import GRAZE_MM
 
 
@@ -200,6 +202,39 @@ def test_the_implant_is_bonded_and_rests_on_the_bones(dorsal_push_up, fca_constr
     # Fused bones bonded across their joints.
     assert {"lunate-capitate-fused", "capitate-hamate-fused"} <= ties
     assert built.model.block_material("dorsal-spider").constants == {"E": 105000.0, "nu": 0.33}
+
+
+def test_each_radial_screw_is_read_where_it_leaves_the_plate_and_crosses_bones(
+    coarse_model, fca_constructs
+):
+    # The radial plate's screws each hold two fused bones: the per-screw table reads each
+    # where it leaves the plate and where it crosses from the first bone into the second.
+    # Under a uniform 10 MPa tension along x each reads 10 (a . x)^2 axially, no bending.
+    built = coarse_model(fca_constructs["radial"], "max-grip")
+    model = built.model
+    n = model.n_nodes
+    sigma = np.array([10.0, 0, 0, 0, 0, 0])
+    solution = Solution(
+        "uniform",
+        "0",
+        np.zeros((n, 3)),
+        tuple(np.tile(sigma, (len(b), 4, 1)) for b in model.blocks),
+        np.tile(sigma, (n, 1)),
+        np.zeros((n, 3)),
+    )
+    table = screw_sections(built, solution)
+    [implant] = fca_constructs["radial"].implants
+    assert len(table) == len(implant.screws) == 5
+    for screw, row in zip(implant.screws, table, strict=True):
+        first, second = screw.holds
+        assert [s["crossing"] for s in row["sections"]] == [
+            f"plate-{first}",
+            f"{first}-{second}",
+        ], row["screw"]
+        for section in row["sections"]:
+            assert section["axial_MPa"] == pytest.approx(10.0 * screw.axis[0] ** 2, abs=0.05)
+            assert section["bending_MPa"] < 0.05
+        assert 0 < row["sections"][0]["at_mm"] < row["sections"][1]["at_mm"] < screw.length
 
 
 def test_a_load_on_a_bone_the_construct_lacks_is_refused(coarse_model, fca_constructs):

@@ -42,6 +42,7 @@ from vsurgery.errors import InputError
 from vsurgery.fe.elements import element_type
 from vsurgery.fe.meshes import element_volumes
 from vsurgery.geometry.rays import bone_paths
+from vsurgery.model.implants import screw_body
 from vsurgery.report.sections import element_centres, section_stress
 from vsurgery.solvers.solution import Solution, von_mises
 
@@ -309,6 +310,8 @@ def screw_sections(built, solution: Solution) -> list[dict[str, Any]]:
     plate into the first bone it holds, from each bone into the next (the middle of the
     space between them); ``sections`` is empty where a section holds too few elements."""
     builder, model = built.builder, built.model
+    construct = builder.construct
+    placed = {screw_body(i, s): s for i in construct.implants for s in i.screws}
     out = []
     slab = SLAB_ELEMENTS * built.settings.implant_mesh_size
     for implant in built.records.get("implants", ()):
@@ -319,15 +322,19 @@ def screw_sections(built, solution: Solution) -> list[dict[str, Any]]:
             block = model.blocks[index]
             origin, axis = _screw_axis(builder.nodes[builder.body(name).nodes], plate)
             radius = 0.5 * entry["diameter_mm"]
-            bones = {b: builder.surface_mesh(b) for b in entry["holds"] if b in builder.bodies}
-            path = bone_paths(bones, origin, axis)[0] if bones else []
+            # along the screw as placed, through its bones before they were drilled: the
+            # meshed bones have its hole, so its axis runs outside them (the radial
+            # plate's screws found only the bone beyond their tips)
+            screw = placed[name]
+            bones = {b: construct.original(b) for b in entry["holds"] if b in construct.bones}
+            path = bone_paths(bones, screw.head, screw.axis)[0] if bones else []
             places = []
             if path:
                 places.append((f"plate-{path[0].bone}", path[0].enter))
             for before, after in itertools.pairwise(path):
                 if before.bone != after.bone:
                     places.append(
-                        (f"{before.bone}-{after.bone}", 0.5 * (before.leave + after.enter))
+                        (f"{before.bone}-{after.bone}", 0.5 * (before.exit + after.enter))
                     )
             sections = []
             for crossing, at in places:
