@@ -192,14 +192,11 @@ def run_step(
             settling += 1
             if settling > MAX_SETTLING:
                 carried = _stab_load(c, progress, u, u_last, forces)
-                error = SolverError(
-                    f"step {step.name!r}: the stabilisation still carries "
-                    f"{100 * carried:.2f}% of the load after "
+                message = (
+                    f"the stabilisation still carries {100 * carried:.2f}% of the load after "
                     f"{MAX_SETTLING} settling increments: a body is not held without it"
-                    + _free_hint(c, u)
                 )
-                error.last_converged = _solution(c, progress, u, states)
-                raise error
+                raise _stopped(c, progress, u, states, f"step {step.name!r}: {message}")
             dt = min(dt, step.maximum_increment)
             lam = 1.0
             carried = _stab_load(c, progress, u, u_last, forces)
@@ -244,12 +241,11 @@ def run_step(
                 )
                 if failures >= MAX_SETTLING_FAILURES:
                     carried = _stab_load(c, progress, u, u_last, forces)
-                    error = SolverError(
-                        f"step {step.name!r}: settling at the full load failed {failures} "
-                        f"times in a row ({why}), the stabilisation still carrying "
-                        f"{100 * carried:.2f}% of the load" + _free_hint(c, u)
+                    message = (
+                        f"settling at the full load failed {failures} times in a row ({why}), "
+                        f"the stabilisation still carrying {100 * carried:.2f}% of the load"
                     )
-                    error.last_converged = _solution(c, progress, u, states)
+                    error = _stopped(c, progress, u, states, f"step {step.name!r}: {message}")
                     raise error from None
                 continue
             progress.say(
@@ -257,13 +253,15 @@ def run_step(
             )
             dt *= 0.25
             if dt < step.minimum_increment * (1 - 1e-9):
-                error = SolverError(
+                raise _stopped(
+                    c,
+                    progress,
+                    u,
+                    states,
                     f"step {step.name!r}: the increment to t = {t + 4 * dt:.6g} s did not "
                     f"converge even at the minimum increment {step.minimum_increment:g} s "
-                    f"({why}); the last converged state is at t = {t:.6g} s" + _free_hint(c, u)
-                )
-                error.last_converged = _solution(c, progress, u, states)
-                raise error from None
+                    f"({why}); the last converged state is at t = {t:.6g} s",
+                ) from None
             continue
         share = _stab_share(c, u_new, anchor, stab, progress.solid_energy + work)
         if not c.viscous and share > energy_bound and progress.stab_scale > WEAKEST_STABILISATION:
@@ -342,6 +340,14 @@ def _stabilisation_at(c: CompiledModel, progress: Progress, lam: float) -> float
     if c.viscous:
         return progress.stab_scale
     return progress.stab_scale * max(0.0, 1.0 - lam)
+
+
+def _stopped(c: CompiledModel, progress: Progress, u, states, message: str) -> SolverError:
+    """Return the `SolverError` that stops the solve: `message` and what may be free,
+    with the last converged state (`u`, contact `states`) as its ``last_converged``."""
+    error = SolverError(message + _free_hint(c, u))
+    error.last_converged = _solution(c, progress, u, states)
+    return error
 
 
 def _free_hint(c: CompiledModel, u: np.ndarray) -> str:
