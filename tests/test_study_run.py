@@ -4,7 +4,8 @@ checked against physics (equilibrium, load shares that sum to 100%, implant peak
 
 One wrist is solved (the dorsal construct under max grip at the demo mesh). That solve
 takes 36 minutes on 2 cores today (12 increments, 86 Newton iterations, most of the time in
-SuperLU factorisations: docs/evaluation.md), beyond the suite's 15-minute budget: the module runs when VSURGERY_STUDY_TESTS=1
+SuperLU factorisations: docs/evaluation.md), beyond the suite's 15-minute budget: the
+module runs when VSURGERY_STUDY_TESTS=1
 (`VSURGERY_STUDY_TESTS=1 ./run.sh test tests/test_study_run.py`). The whole fca study is
 the README's main command."""
 
