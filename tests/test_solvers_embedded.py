@@ -29,7 +29,7 @@ from vsurgery.fe.model import (
     Surface,
     Tie,
 )
-from vsurgery.solvers.embedded.solver import solve
+from vsurgery.solvers.embedded.solver import _retry_cut, solve
 
 TITANIUM = Material.linear_elastic("titanium", 110000.0, 0.33)
 
@@ -480,3 +480,15 @@ def test_a_bar_crushed_beyond_its_length_names_the_element_that_turned_inside_ou
     )
     with pytest.raises(SolverError, match=r"element \d+ of bar turned inside out"):
         solve(model)
+
+
+def test_a_failed_settling_increment_is_solved_again_with_the_dampers_cut_by_less():
+    assert _retry_cut(8.0) == pytest.approx(8.0**0.5)
+    assert _retry_cut(4.0) == pytest.approx(2.0)  # the two rules meet
+    # a failed increment that left the dampers as they were is not repeated as it was:
+    # the dampers are made stiffer (the coarse healthy wrist's settling, 25 iterations)
+    assert _retry_cut(1.0) == pytest.approx(0.5)
+    cuts = [8.0]
+    for _ in range(6):
+        cuts.append(_retry_cut(cuts[-1]))
+    assert np.all(np.diff(cuts) < 0)
