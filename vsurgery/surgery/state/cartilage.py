@@ -119,9 +119,8 @@ class CartilageSpec:
 
     @classmethod
     def from_dict(cls, table: dict) -> CartilageSpec:
-        """Return the spec from a plan's ``[cartilage]`` table (unknown keys refused; the
-        old names of `RENAMED_KEYS` read as their new ones, `renamed`)."""
-        table = renamed(table)
+        """Return the spec from a plan's ``[cartilage]`` table (unknown keys refused; a
+        plan reads its old keys as their new names first, `renamed`)."""
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(table) - known)
         if unknown:
