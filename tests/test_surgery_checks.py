@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
 import trimesh
 from scipy.spatial.transform import Rotation
 
+from vsurgery.errors import InputError
 from vsurgery.geometry.collision import Collider
 from vsurgery.geometry.transforms import rigid
 from vsurgery.surgery.checks.construct import (
@@ -19,6 +21,8 @@ from vsurgery.surgery.checks.construct import (
     screw_checks,
 )
 from vsurgery.surgery.checks.impingement import first_contact
+
+PLANS = Path(__file__).parents[1] / "docs" / "plans"
 
 
 def test_the_first_contact_of_a_turning_part_is_found_to_a_fraction_of_a_degree():
@@ -129,3 +133,29 @@ def test_a_line_of_action_through_bone_is_a_warning(fca_constructs):
     assert row.status == "warn" and "line of action also cuts capitate" in row.note
     assert row.value > 5.0  # mm of the path in bone: from the surface to the centre and back
     assert not sunk.to_dict(moved.bones)["line_of_action_clear"]
+
+
+def test_a_hole_the_plan_leaves_empty_has_no_screw_and_is_listed(
+    fca_constructs, installed_registry, tmp_path
+):
+    from vsurgery.surgery.plan import SurgicalPlan
+
+    plan = tmp_path / "empty.toml"
+    plan.write_text(
+        (PLANS / "fca-dorsal.toml").read_text() + "\n[steps.placement.screws.lunate-2]\n"
+        "empty = true\n"
+    )
+    construct = SurgicalPlan.from_toml(plan).run(installed_registry)
+    [implant] = construct.implants
+    [full] = fca_constructs["dorsal"].implants
+    names = tuple(full.placement.screws)
+    assert tuple(implant.placement.screws) == names
+    assert sorted(s.name for s in implant.screws) == sorted(set(names) - {"lunate-2"})
+    assert implant.placement.screws["lunate-2"].to_dict() == {"empty": True}
+    table = construct.checks
+    assert not table.failures and not table.warnings
+    [row] = [r for r in table.rows if r.check == "screw hole left empty"]
+    assert (row.subject, row.status) == ("dorsal-spider / lunate-2", "info")
+    assert not any(r.subject == "dorsal-spider / lunate-2" for r in table.rows if r is not row)
+    with pytest.raises(InputError, match="screw 'lunate-2': empty must be true or false"):
+        full.placement.overridden({"screws": {"lunate-2": {"empty": "yes"}}}, names)

@@ -40,6 +40,7 @@ def cohort(shipped_wrist):
     [
         ("left", "dorsal"),
         ("left", "radial"),
+        ("0.9", "dorsal"),
         ("0.9", "radial"),
         ("1.1", "dorsal"),
         ("1.1", "radial"),
@@ -61,25 +62,29 @@ def test_the_left_wrist_gets_the_right_wrists_construct_mirrored(cohort, fca_con
         assert abs(l_centre - r_centre).max() < 1.0, name
 
 
-def test_the_smaller_wrist_is_too_thin_for_every_dorsal_screw(cohort, shafts_in_bone):
-    """Not what issue 16 asks, and said here so that it cannot pass unnoticed: under the
-    17 mm plate's holes the 0.9 wrist's four bones are 8 to 9 mm deep from the plate's top,
-    and an 8 mm screw needs 9 mm to end 1 mm short of the far cortex. At the least-reaming
-    tilt the best layout held four of the seven screws (the three others had 4.2 to 5.5 mm
-    of bone); tilted up to 8 deg further, the plate's cones lean toward deeper bone
-    and six hold. The seventh, in the triquetrum, meets its far cortex 8.0 mm from its
-    head: a 7 mm screw, 5.5 mm of it in bone. (Neither a 15 to 19 mm plate, a 0.5 mm
-    margin, a cone sampled four times finer nor screws across a fusion site reach 6 mm
-    for all seven either: measured for issue 16.)"""
+def test_the_smaller_wrists_triquetrum_takes_one_dorsal_screw_not_two(cohort):
+    """Under the 17 mm plate's holes the 0.9 wrist's four bones are 8 to 9 mm deep from
+    the plate's top, and an 8 mm screw needs 9 mm to end 1 mm short of the far cortex.
+    Tilted up to 8 deg, the plate's cones lean toward deeper bone and six screws hold; the
+    seventh, in the triquetrum, met its far cortex 8.0 mm from its head (a 7 mm screw, 5.5
+    mm of it in bone; neither a 15 to 19 mm plate, a 0.5 mm margin, a cone sampled four
+    times finer nor screws across a fusion site reach 6 mm for all seven: measured for
+    issue 16). The surgeon leaves that hole empty, as the hamate has one screw too: the
+    triquetrum keeps the other, which holds."""
     construct = cohort[("0.9", "dorsal")]
-    table = construct.checks
-    assert not table.failures
-    assert {r.check for r in table.warnings} == {"screw purchase"}
-    [short] = [r for r in table.rows if r.check == "screw purchase" and r.status == "warn"]
-    assert 5.0 <= short.value < 6.0
     [implant] = construct.implants
-    held = [inside >= 6.0 and share >= 0.6 for inside, share in shafts_in_bone(construct, implant)]
-    assert sum(held) == 6
+    empty = [name for name, choice in implant.placement.screws.items() if choice.empty]
+    assert len(empty) == 1 and empty[0].startswith("triquetrum-")
+    assert len(implant.screws) == 6
+    held = sorted(bone for screw in implant.screws for bone in screw.holds)
+    assert held == ["capitate", "capitate", "hamate", "lunate", "lunate", "triquetrum"]
+    table = construct.checks
+    [row] = [r for r in table.rows if r.check == "screw hole left empty"]
+    assert row.subject == f"dorsal-spider / {empty[0]}" and row.status == "info"
+    # The plate keeps its seventh hole, drilled along the hole's axis: 7 holes, each a
+    # handle of the plate's surface (genus 7 with the central window: Euler 2 - 2 g).
+    assert implant.plate.is_watertight and implant.plate.euler_number == 2 - 2 * 8
+    assert "left empty" in construct.history[-1].summary
     # Everything else holds as on the other wrists.
     sweep = [r for r in table.rows if r.check == "impingement in extension"]
     assert [r.value for r in sweep] == ["none", "none"]

@@ -8,11 +8,18 @@ import pytest
 import trimesh
 
 from vsurgery.errors import SurgeryError
+from vsurgery.geometry.boolean import union
 from vsurgery.geometry.collision import segment_distances
 from vsurgery.geometry.transforms import frame_from_normal, tilted
-from vsurgery.surgery.screws.screw_set import Hole, choose_screw_set, fit_screws, hole_options
+from vsurgery.surgery.screws.screw_set import (
+    Hole,
+    blanks,
+    choose_screw_set,
+    fit_screws,
+    hole_options,
+)
 from vsurgery.surgery.screws.trajectory import ScrewSpec
-from vsurgery.surgery.state.implant import Placement
+from vsurgery.surgery.state.implant import Placement, ScrewChoice
 
 SPEC = ScrewSpec(diameter=2.4, head_height=1.5, lengths=tuple(range(6, 41)), margin=1.0)
 FRAME = frame_from_normal(np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0]))
@@ -85,3 +92,47 @@ def test_a_placement_where_a_screw_cannot_hold_is_left_at_once():
     beside = {"lunate": block(0.0, 20.0).apply_translation([60.0, 0.0, 0.0])}
     with pytest.raises(SurgeryError, match="screw h0: no direction in its hole's cone"):
         choose_screw_set(beside, holes, PLATE, SPEC, 2.4)
+
+
+def stepped_block() -> trimesh.Trimesh:
+    """A 40 x 40 mm block, 6 mm deep where x < 0 and 20 mm deep where x > 0 (top z = 0)."""
+    deep = trimesh.creation.box(bounds=[[0, -20, -20], [20, 20, 0]])
+    return union([block(0.0, 6.0), deep], "stepped block")
+
+
+def parallel_holes() -> list[Hole]:
+    """Two straight holes 16 mm apart into the lunate: h0 over its 6 mm part, where no
+    direction of a 15 deg cone gives 6 mm of shaft in bone, h1 over its 20 mm part."""
+    down = np.array([0.0, 0.0, -1.0])
+    return [
+        Hole(f"h{k}", np.array([x, 0.0, 1.5]), down, 15.0, ("lunate",))
+        for k, x in enumerate([-8.0, 8.0])
+    ]
+
+
+def test_a_screw_that_cannot_hold_is_left_out_where_its_bone_keeps_one_that_does():
+    bones = {"lunate": stepped_block()}
+    assert bones["lunate"].is_volume and np.isclose(bones["lunate"].bounds[0, 2], -20.0)
+    holes = parallel_holes()
+    screws, final = fit_screws(bones, holes, PLATE, SPEC, head_diameter=4.0)
+    assert [s.name for s in screws] == ["h1"]
+    assert final.screws["h0"] == ScrewChoice(empty=True) and not final.screws["h1"].empty
+    assert list(final.screws) == ["h0", "h1"]  # the holes' order
+    # The empty hole is drilled along its nominal axis by the shortest stock screw.
+    [blank] = blanks(holes, final, SPEC, 4.0)
+    assert blank.name == "h0" and blank.length == 6.0
+    assert np.allclose(blank.axis, [0.0, 0.0, -1.0]) and np.allclose(blank.head, holes[0].head)
+    # The plan decides where it says so: h0 filled although it does not hold, or h1 left
+    # empty, and then h0 stays, the lunate's only screw.
+    forced = Placement(PLATE.origin, PLATE.frame, {"h0": ScrewChoice(empty=False)})
+    screws, final = fit_screws(bones, holes, forced, SPEC, head_diameter=4.0)
+    assert [s.name for s in screws] == ["h0", "h1"] and final.screws["h0"].empty is False
+    chosen = choose_screw_set(bones, holes[:1], PLATE, SPEC, 4.0)
+    assert not chosen.aims[0].holds
+    emptied = Placement(PLATE.origin, PLATE.frame, {"h1": ScrewChoice(empty=True)})
+    screws, final = fit_screws(bones, holes, emptied, SPEC, head_diameter=4.0)
+    assert [s.name for s in screws] == ["h0"] and final.screws["h1"].empty
+    # A bone whose screws none holds keeps them all (the checks warn of them).
+    thin = {"lunate": block(0.0, 6.0)}
+    screws, _ = fit_screws(thin, holes, PLATE, SPEC, head_diameter=4.0)
+    assert [s.name for s in screws] == ["h0", "h1"]

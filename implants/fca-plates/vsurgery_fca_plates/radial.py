@@ -52,7 +52,7 @@ from vsurgery.geometry.heightmap import HeightMap, height_map, square_grid
 from vsurgery.geometry.rays import bone_paths
 from vsurgery.geometry.transforms import apply, frame_from_normal, rotation_about, tilted, unit
 from vsurgery.surgery.checks.impingement import extension_axis
-from vsurgery.surgery.screws.screw_set import Hole, choose_screw_set, fit_screws
+from vsurgery.surgery.screws.screw_set import Hole, blanks, choose_screw_set, fit_screws
 from vsurgery.surgery.screws.trajectory import purchase
 from vsurgery.surgery.state.implant import Implant, Placement, Reamer, ScrewChoice
 from vsurgery_fca_plates.screws import (
@@ -463,8 +463,9 @@ def build(
     screws, final = fit_screws(
         construct.bones, holes, placement, spec, HEAD_DIAMETER, block, joints
     )
+    drills = (*screws, *blanks(holes, final, spec, HEAD_DIAMETER))
     plate = drilled(
-        placed(plate_solid(pad_spacing, offset, 0.0, thickness), origin, frame), screws, NAME
+        placed(plate_solid(pad_spacing, offset, 0.0, thickness), origin, frame), drills, NAME
     )
     burr = plate_solid(pad_spacing, offset, -SEAT_GAP_MM, thickness + 20.0, ream_clearance)
     return Implant(

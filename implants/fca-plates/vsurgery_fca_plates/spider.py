@@ -45,7 +45,9 @@ Placement (`place`), as the surgeon does it:
    that seat every screw, the first whose screws all hold, else the one whose screws
    hold best.
 Each screw is then aimed within its cone, the set together, for the most purchase and
-sized to end the margin short of the far cortex (`vsurgery.surgery.screws.screw_set.fit_screws`).
+sized to end the margin short of the far cortex (`vsurgery.surgery.screws.screw_set.fit_screws`);
+one that still does not hold is left out where its bone keeps another that does (the
+shipped wrist made 10 % smaller: one triquetrum hole), its hole drilled all the same.
 The reamer is a disc 0.5 mm wider than the plate that cuts the four bones above the seat.
 """
 
@@ -64,7 +66,13 @@ from vsurgery.errors import SurgeryError
 from vsurgery.geometry.heightmap import HeightMap, height_map, square_grid
 from vsurgery.geometry.rays import first_crossings
 from vsurgery.geometry.transforms import cone_directions, frame_from_normal
-from vsurgery.surgery.screws.screw_set import CONE_RINGS, Hole, choose_screw_set, fit_screws
+from vsurgery.surgery.screws.screw_set import (
+    CONE_RINGS,
+    Hole,
+    blanks,
+    choose_screw_set,
+    fit_screws,
+)
 from vsurgery.surgery.screws.trajectory import ScrewSpec
 from vsurgery.surgery.state.implant import (
     FLUSH_CLOSING_MM,
@@ -566,7 +574,7 @@ def build(
         outline = outline + circle(0.5 * diameter - _pitch_radius(diameter, window), tuple(uv))
     outline = outline - circle(0.5 * window)
     plate = placed(domed(slab(outline, 0.0, thickness), dome_radius), origin, frame)
-    plate = drilled(plate, screws, NAME)
+    plate = drilled(plate, (*screws, *blanks(holes, final, spec, HEAD_DIAMETER)), NAME)
     seat = slab(circle(0.5 * diameter + ream_clearance), -SEAT_GAP_MM, thickness + 30.0)
     return Implant(
         family=NAME,

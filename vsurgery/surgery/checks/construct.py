@@ -345,8 +345,20 @@ def protrusion(construct: Construct, implant: Implant, closing: float) -> tuple[
 def screw_checks(construct: Construct, implant: Implant, s: CheckSettings) -> list[Check]:
     """Return per screw: angulation within the cone, seat in the plate, the bones it holds,
     purchase, distance from tip to far cortex, and contact with anything it must not
-    touch."""
-    rows: list[Check] = []
+    touch; and each hole the placement leaves empty."""
+    rows: list[Check] = [
+        Check(
+            "screw hole left empty",
+            f"{implant.family} / {name}",
+            "empty",
+            "",
+            "",
+            INFO,
+            "no screw: the plan leaves it empty, or no direction in its cone would hold "
+            "while its bone keeps another screw that does",
+        )
+        for name in implant.placement.empty_holes
+    ]
     originals = {
         b: construct.original(b)
         for b in _near(construct.bones, _bounds(s.solid() for s in implant.screws), 1.0)

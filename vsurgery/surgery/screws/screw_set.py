@@ -11,7 +11,8 @@ options in all; a bound on what the holes left can add prunes the rest).
 
 An implant's placement can use the same search to judge where a plate may go
 (`choose_screw_set`: do all its screws hold there?), and its `build` to fit the screws
-(`fit_screws`). Lengths in mm, angles in degrees.
+(`fit_screws`), leaving out a screw that does not hold where its bone keeps one that does,
+and to drill the holes left empty (`blanks`). Lengths in mm, angles in degrees.
 """
 
 from __future__ import annotations
@@ -220,33 +221,85 @@ def fit_screws(
     block: tuple[str, ...] = (),
     keep_clear: Sequence[trimesh.Trimesh] = (),
 ) -> tuple[tuple[Screw, ...], Placement]:
-    """Return a screw in each hole, and the placement with every screw's final choice.
+    """Return the screws, and the placement with every hole's final choice.
 
     A screw whose choice gives a tilt goes that way; the others are aimed within their
     hole's cone together (`choose_screw_set`). A screw without a chosen length gets the
     longest stock length that ends `spec.margin` short of the far cortex. `block` names
     the bones fused with the held ones, which a shaft may graze; an aimed shaft keeps out
-    of `keep_clear`.
+    of `keep_clear`. A hole is left empty where its choice says so, and where it says
+    nothing (`ScrewChoice.empty` None) when its screw would not hold and each bone it was
+    to hold keeps another screw that does: the surgeon leaves out a screw a small bone has
+    no room for rather than put in one that does not hold (`blanks` drill the plate's
+    empty holes).
     """
-    chosen = choose_screw_set(bones, holes, placement, spec, head_diameter, block, keep_clear)
+    filled = [h for h in holes if placement.choice(h.name).empty is not True]
+    chosen = choose_screw_set(bones, filled, placement, spec, head_diameter, block, keep_clear)
     assert chosen is not None  # it raises instead, unless only_holding
+    emptied = _left_empty(chosen, placement)
     frame = placement.frame
     screws = tuple(
-        Screw(
-            name=hole.name,
-            head=hole.head,
-            axis=aim.axis,
-            length=aim.length,
-            diameter=spec.diameter,
-            head_diameter=head_diameter,
-            head_height=spec.head_height,
-            holds=hole.holds,
-            hole_axis=hole.axis,
-            cone_deg=hole.cone_deg,
-            seat=hole.head,
-            reference=frame[:, 0],
-        )
+        _screw(hole, aim.axis, aim.length, spec, head_diameter, frame)
         for hole, aim in zip(chosen.holes, chosen.aims, strict=True)
+        if hole.name not in emptied
     )
-    choices = {s.name: screw_choice(s.hole_axis, s.axis, frame, s.length) for s in screws}
-    return screws, replace(placement, screws=choices)
+    choices = {
+        s.name: replace(
+            screw_choice(s.hole_axis, s.axis, frame, s.length),
+            empty=placement.choice(s.name).empty,
+        )
+        for s in screws
+    }
+    final = {h.name: choices.get(h.name, ScrewChoice(empty=True)) for h in holes}
+    return screws, replace(placement, screws=final)
+
+
+def blanks(
+    holes: Sequence[Hole], placement: Placement, spec: ScrewSpec, head_diameter: float
+) -> tuple[Screw, ...]:
+    """Return, for each of `holes` the placement leaves empty, a screw along the hole's
+    nominal axis of the shortest stock length: the drill that makes the plate's hole where
+    no screw goes."""
+    return tuple(
+        _screw(hole, hole.axis, min(spec.lengths), spec, head_diameter, placement.frame)
+        for hole in holes
+        if placement.choice(hole.name).empty
+    )
+
+
+def _screw(
+    hole: Hole,
+    axis: np.ndarray,
+    length: float,
+    spec: ScrewSpec,
+    head_diameter: float,
+    frame: np.ndarray,
+) -> Screw:
+    return Screw(
+        name=hole.name,
+        head=hole.head,
+        axis=axis,
+        length=length,
+        diameter=spec.diameter,
+        head_diameter=head_diameter,
+        head_height=spec.head_height,
+        holds=hole.holds,
+        hole_axis=hole.axis,
+        cone_deg=hole.cone_deg,
+        seat=hole.head,
+        reference=frame[:, 0],
+    )
+
+
+def _left_empty(chosen: ScrewSet, placement: Placement) -> set[str]:
+    """Return the holes of `chosen` whose screw does not hold and is left out: those whose
+    choice leaves it open (`ScrewChoice.empty` None) and each of whose bones another
+    screw of the set holds."""
+    holding = [hole for hole, aim in zip(chosen.holes, chosen.aims, strict=True) if aim.holds]
+    return {
+        hole.name
+        for hole, aim in zip(chosen.holes, chosen.aims, strict=True)
+        if not aim.holds
+        and placement.choice(hole.name).empty is None
+        and all(any(bone in other.holds for other in holding) for bone in hole.holds)
+    }

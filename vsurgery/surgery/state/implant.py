@@ -56,11 +56,15 @@ class ScrewChoice:
     (`tilt_deg` within the hole's cone, toward `azimuth_deg` measured about the hole axis
     from the plate's e1 axis; None: aimed by the implant for the most purchase) and its
     `length` in mm (None: the longest stock length that ends a set margin short of the far
-    cortex)."""
+    cortex), or whether the hole is left `empty` (True: by the surgeon's choice; None: left
+    empty only where no direction in its cone holds and each bone it was to hold keeps
+    another screw that does, `vsurgery.surgery.screws.screw_set.fit_screws`; False: always
+    filled)."""
 
     tilt_deg: float | None = None
     azimuth_deg: float = 0.0
     length: float | None = None
+    empty: bool | None = None
 
     @property
     def aimed(self) -> bool:
@@ -74,6 +78,8 @@ class ScrewChoice:
             out |= {"tilt_deg": self.tilt_deg, "azimuth_deg": self.azimuth_deg}
         if self.length is not None:
             out["length"] = self.length
+        if self.empty is not None:
+            out["empty"] = self.empty
         return out
 
 
@@ -96,6 +102,11 @@ class Placement:
         """The plate normal e3, pointing away from the bone, (3,)."""
         return self.frame[:, 2]
 
+    @property
+    def empty_holes(self) -> tuple[str, ...]:
+        """The holes left empty (`ScrewChoice.empty`), in the placement's order."""
+        return tuple(name for name, choice in self.screws.items() if choice.empty)
+
     def choice(self, screw: str) -> ScrewChoice:
         """Return the choice for `screw` (straight along the hole axis, automatic length)."""
         return self.screws.get(screw, ScrewChoice())
@@ -107,8 +118,8 @@ class Placement:
         mm, moves it; ``normal`` (3,), the new plate normal (e1 kept as close as possible);
         ``long_axis`` (3,), the new e1 direction (projected onto the plate plane);
         ``spin_deg``, a turn of the plate about its normal; ``screws``, a table by screw
-        name of ``tilt_deg``, ``azimuth_deg`` and ``length`` (mm). Screw names must be in
-        `screw_names`.
+        name of ``tilt_deg``, ``azimuth_deg``, ``length`` (mm) and ``empty`` (true or false:
+        see `ScrewChoice`). Screw names must be in `screw_names`.
         """
         known = {"origin", "shift", "normal", "long_axis", "spin_deg", "screws"}
         unknown = sorted(set(overrides) - known)
@@ -129,11 +140,16 @@ class Placement:
                 raise InputError(
                     f"placement: no screw {name!r} on this implant; screws: {list(screw_names)}"
                 )
-            extra = sorted(set(choice) - {"tilt_deg", "azimuth_deg", "length"})
+            extra = sorted(set(choice) - {"tilt_deg", "azimuth_deg", "length", "empty"})
             if extra:
                 raise InputError(
                     f"placement: screw {name!r}: unknown key(s) {extra}; "
-                    "known: azimuth_deg, length, tilt_deg"
+                    "known: azimuth_deg, empty, length, tilt_deg"
+                )
+            if not isinstance(choice.get("empty", False), bool):
+                raise InputError(
+                    f"placement: screw {name!r}: empty must be true or false, "
+                    f"got {choice['empty']!r}"
                 )
             screws[name] = replace(self.choice(name), **choice)
         return Placement(origin=origin, frame=frame, screws=screws)

@@ -64,9 +64,15 @@ PLACEMENT = (
                 Parameter(name="tilt_deg", unit="deg"),
                 Parameter(name="azimuth_deg", unit="deg"),
                 Parameter(name="length", unit="mm", minimum=0.0),
+                Parameter(
+                    name="empty",
+                    type=bool,
+                    description="leave the hole empty (true) or fill it whatever its "
+                    "purchase (false)",
+                ),
             ),
         ),
-        description="per screw by name: tilt_deg, azimuth_deg, length",
+        description="per screw by name: tilt_deg, azimuth_deg, length, empty",
     ),
 )
 

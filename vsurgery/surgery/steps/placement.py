@@ -69,12 +69,14 @@ def place_implant(
         for screw, path in zip(built.screws, paths, strict=True)
     ]
     lengths = ", ".join(f"{s.length:.0f}" for s in built.screws)
+    empty = built.placement.empty_holes
     return construct.after(
         "place_implant",
         {"implant": implant, "parameters": values, "placement": dict(placement or {})}
         | {"ream": ream, "drill": drill},
         f"placed the {implant} plate with {len(built.screws)} screws ({lengths} mm) on the "
-        f"{', '.join(built.seat_bones)}",
+        f"{', '.join(built.seat_bones)}"
+        + (f"; hole(s) {', '.join(empty)} left empty" if empty else ""),
         {"placement": built.placement.to_dict(), "screws": screws, "bone_work": work},
         bones=construct.with_bones(bones),
         cartilage=cartilage,
