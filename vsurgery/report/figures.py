@@ -20,9 +20,12 @@ import numpy as np
 
 from vsurgery.report.comparison import BASELINE, HEALTHY, peak, solved
 
-#: The views of the von Mises maps: (title, the global axes drawn horizontal and vertical;
-#: the third is the depth, drawn back to front).
-PROJECTIONS = (("view along x", (1, 2)), ("view along y", (0, 2)))
+#: The views of the von Mises maps: (title, the direction drawn up, the one toward the
+#: viewer); the horizontal is up x toward, so that no view is a mirror image, and the
+#: surface is drawn back to front. A run cached before its implant.npz held the anatomy's
+#: frame is drawn along the global axes.
+VIEWS = (("from dorsal", ("distal", "dorsal")), ("from radial", ("distal", "radial")))
+GLOBAL_VIEWS = (("along x", ("z", "x")), ("along y", ("z", "y")))
 #: The colour map of stress.
 STRESS_MAP = "inferno"
 
@@ -175,6 +178,37 @@ def _sensitivity(results, path: Path) -> bool:
     return _save(figure, path)
 
 
+def _directions(frame: np.ndarray | None) -> dict[str, np.ndarray]:
+    """Return the unit vector of each direction a view names: the anatomical ones from
+    `frame` (rows distal, radial, dorsal), and the global axes."""
+    if frame is None:
+        return dict(zip("xyz", np.eye(3), strict=True)) | {
+            f"-{n}": -a for n, a in zip("xyz", np.eye(3), strict=True)
+        }
+    distal, radial, dorsal = frame
+    return {
+        "distal": distal,
+        "proximal": -distal,
+        "radial": radial,
+        "ulnar": -radial,
+        "dorsal": dorsal,
+        "palmar": -dorsal,
+    }
+
+
+def projected(
+    points: np.ndarray, directions: Mapping[str, np.ndarray], up: str, toward: str
+) -> tuple[np.ndarray, np.ndarray, str]:
+    """Return `points` (p, 3) mm as a view sees them: their (horizontal, vertical) picture
+    coordinates (p, 2) mm, with `up` drawn up and `toward` the viewer (the horizontal is
+    up x toward: no mirror image), their depth toward the viewer (p,) mm, and the name of
+    the direction that points right (of `directions`)."""
+    right = np.cross(directions[up], directions[toward])
+    across = max(directions, key=lambda n: float(directions[n] @ right))
+    plane = points @ np.stack([right, directions[up]], axis=1)
+    return plane, points @ directions[toward], across
+
+
 def _maps(results, out_dir: Path, folder: Path) -> dict[str, Path]:
     import matplotlib.pyplot as plt
     from matplotlib.collections import PolyCollection
@@ -201,13 +235,15 @@ def _maps(results, out_dir: Path, folder: Path) -> dict[str, Path]:
         name = f"von-mises-{construct}-{case}"
         path = folder / f"{name}.png"
         if not path.exists():
-            figure, axes = plt.subplots(1, len(PROJECTIONS), figsize=(8.0, 3.8))
+            views = VIEWS if "frame" in s else GLOBAL_VIEWS
+            directions = _directions(s.get("frame"))
+            figure, axes = plt.subplots(1, len(views), figsize=(8.0, 3.8))
             tri = s["triangles"]
             value = s["von_mises"][tri].mean(axis=1)
-            for ax, (title, (i, j)) in zip(axes, PROJECTIONS, strict=True):
-                depth_axis = 3 - i - j
-                order = np.argsort(s["points"][tri][:, :, depth_axis].mean(axis=1))
-                polygons = s["points"][tri[order]][:, :, [i, j]]
+            for ax, (title, (up, toward)) in zip(axes, views, strict=True):
+                plane, depth, across = projected(s["points"], directions, up, toward)
+                order = np.argsort(depth[tri].mean(axis=1))  # the far side first
+                polygons = plane[tri[order]]
                 collection = PolyCollection(
                     polygons, array=value[order], cmap=STRESS_MAP, norm=norm, linewidths=0
                 )
@@ -215,8 +251,8 @@ def _maps(results, out_dir: Path, folder: Path) -> dict[str, Path]:
                 ax.autoscale_view()
                 ax.set_aspect("equal")
                 ax.set_title(title, fontsize=8)
-                ax.set_xlabel("xyz"[i] + " (mm)", fontsize=7)
-                ax.set_ylabel("xyz"[j] + " (mm)", fontsize=7)
+                ax.set_xlabel(f"{across} (mm)", fontsize=7)
+                ax.set_ylabel(f"{up} (mm)", fontsize=7)
                 ax.tick_params(labelsize=6)
             figure.colorbar(collection, ax=axes, label="von Mises (MPa)", shrink=0.8)
             figure.suptitle(f"{construct} under {case}", fontsize=9)

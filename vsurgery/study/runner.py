@@ -144,7 +144,9 @@ def _settings(study: Study, spec: RunSpec, full: bool):
 def implant_surface(built, solution) -> dict[str, np.ndarray]:
     """Return the arrays of the implant's surface coloured by von Mises (for the report's
     maps): ``points`` (p, 3) mm in the deformed shape, ``triangles`` (t, 3), ``von_mises``
-    (p,) MPa, ``part`` (t,) index into ``parts``; empty arrays without an implant."""
+    (p,) MPa, ``part`` (t,) index into ``parts``, ``frame`` (3, 3) the anatomy's distal,
+    radial and dorsal unit vectors (rows: the maps' views); empty arrays without an
+    implant."""
     from vsurgery.fe.elements import ELEMENT_TYPES
     from vsurgery.model.tetmesh import boundary_faces
 
@@ -167,12 +169,14 @@ def implant_surface(built, solution) -> dict[str, np.ndarray]:
     tri = np.concatenate(triangles)
     used, inverse = np.unique(tri, return_inverse=True)
     points = (model.nodes + solution.displacement)[used]
+    frame = built.builder.frame
     return {
         "points": points,
         "triangles": inverse.reshape(-1, 3),
         "von_mises": stress[used],
         "part": np.concatenate(owners),
         "parts": np.array(parts),
+        "frame": np.array([frame.axis(name) for name in ("distal", "radial", "dorsal")]),
     }
 
 
