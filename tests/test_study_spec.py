@@ -3,13 +3,16 @@ with the file and line."""
 
 from __future__ import annotations
 
+import re
 import textwrap
+from pathlib import Path
 
+import numpy as np
 import pytest
 
 from vsurgery.cli import main
 from vsurgery.errors import InputError, UnknownNameError
-from vsurgery.study.runner import expand
+from vsurgery.study.runner import Constructs, expand, run_key
 from vsurgery.study.spec import Study, study_of
 
 
@@ -124,3 +127,99 @@ def test_init_copies_the_study_with_its_plans(tmp_path, capsys):
     assert copied.plan_path("fca-dorsal.toml") == target / "fca-dorsal.toml"
     assert main(["init", "fca", str(target)]) == 2  # never over an existing folder
     assert "exists" in capsys.readouterr().err
+
+
+EXAMPLES = Path(__file__).parents[1] / "docs" / "examples" / "studies"
+
+
+def test_a_placement_sweep_lays_each_placement_over_one_plan(installed_registry):
+    study = Study.from_toml(EXAMPLES / "radial-plate-turn.toml")
+    study.check(installed_registry)
+    runs = expand(study)
+    constructs = Constructs(study, installed_registry)
+    labels = [constructs.label(r.construct) for r in runs]
+    assert labels == [
+        "radial-offset",
+        "radial-turned-6",
+        "radial-turned-3",
+        "radial-turned+3",
+        "radial-turned+6",
+    ]
+    keys = {run_key(study, r, installed_registry, False)[0] for r in runs}
+    assert len(keys) == 5  # each construct its own run
+    [step] = [s for s in constructs.plan("radial-turned-6").steps if s.step == "place_implant"]
+    assert step.parameters["placement"] == {"spin_deg": -6.0}
+    assert step.parameters["parameters"]["offset"] == 2.5  # the plan's own, kept
+    # The turn is the plate's: turned 6 deg about its normal from where the plan puts it.
+    base = constructs.get(runs[0].construct).implants[0].placement
+    turned = constructs.get("radial-turned-6").implants[0].placement
+    assert np.allclose(turned.normal, base.normal, atol=1e-9)
+    cos = float(turned.frame[:, 0] @ base.frame[:, 0])
+    assert np.degrees(np.arccos(min(cos, 1.0))) == pytest.approx(6.0, abs=1e-6)
+
+
+def test_two_plans_of_one_plate_are_told_apart_by_their_file_names(tmp_path, installed_registry):
+    plans = Path(__file__).parents[1] / "docs" / "plans"
+    for name in ("a", "b"):
+        (tmp_path / f"{name}.toml").write_text((plans / "fca-dorsal.toml").read_text())
+    path = write(
+        tmp_path,
+        """\
+        name = "s"
+        anatomy = "wrist"
+        constructs = ["a.toml", "b.toml", "healthy"]
+        load_cases = ["max-grip"]
+        """,
+    )
+    study = Study.from_toml(path)
+    constructs = Constructs(study, installed_registry)
+    assert [constructs.label(c) for c in study.constructs] == ["a", "b", "healthy"]
+
+
+@pytest.mark.parametrize(
+    ("entry", "message"),
+    [
+        ('{ name = "t", plan = "p.toml", placement = { spin = 3.0 } }', "line 3: constructs"),
+        ('{ name = "healthy", plan = "p.toml" }', "'healthy' is used twice"),
+        ('{ plan = "p.toml" }', "line 3: constructs"),
+        ("3", "construct 1 is neither a plan file"),
+    ],
+)
+def test_a_broken_construct_table_names_its_line(tmp_path, entry, message):
+    path = write(
+        tmp_path,
+        f"""\
+        name = "s"
+        anatomy = "wrist"
+        constructs = [{entry}]
+        load_cases = ["max-grip"]
+        """,
+    )
+    with pytest.raises(InputError, match=re.escape(message)):
+        Study.from_toml(path)
+
+
+def test_a_cohort_gives_each_construct_its_own_patient(installed_registry):
+    from vsurgery.anatomy import load_anatomy
+
+    study = Study.from_toml(EXAMPLES / "cohort.toml")
+    study.check(installed_registry)
+    constructs = Constructs(study, installed_registry)
+    assert [constructs.label(c) for c in study.constructs] == [
+        "dorsal-right",
+        "radial-right",
+        "dorsal-left",
+        "radial-left",
+        "dorsal-x0.9",
+        "radial-x0.9",
+        "dorsal-x1.1",
+        "radial-x1.1",
+    ]
+    assert constructs.plan("dorsal-right").anatomy == "wrist"  # the plan's own
+    assert constructs.plan("radial-left").anatomy == "wrist-left"
+    small = constructs.plan("dorsal-x0.9").anatomy
+    wrist = load_anatomy("wrist", installed_registry)
+    extent = np.ptp(wrist.bone("lunate").mesh.vertices, axis=0)
+    assert np.ptp(small.bone("lunate").mesh.vertices, axis=0) == pytest.approx(0.9 * extent)
+    keys = {run_key(study, r, installed_registry, False)[0] for r in expand(study)}
+    assert len(keys) == 8

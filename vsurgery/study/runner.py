@@ -81,15 +81,8 @@ class Constructs:
         self._built: dict[str, Any] = {}
 
     def plan(self, construct: str):
-        from vsurgery.surgery.plan import SurgicalPlan
-
         if construct not in self._plans:
-            path = self.study.plan_path(construct)
-            self._plans[construct] = (
-                SurgicalPlan(anatomy=self.study.anatomy, steps=(), name=HEALTHY)
-                if path is None
-                else SurgicalPlan.from_toml(path)
-            )
+            self._plans[construct] = self.study.plan(construct, self.registry)
         return self._plans[construct]
 
     def get(self, construct: str):
@@ -98,14 +91,25 @@ class Constructs:
         return self._built[construct]
 
     def label(self, construct: str) -> str:
-        """``healthy``, or the implant family of the plan's first implant (its construct)."""
-        if construct == HEALTHY:
-            return HEALTHY
-        plan = self.plan(construct)
-        for step in plan.steps:
+        """``healthy``; a variant's name; else the implant family of the plan's first
+        implant, or the plan file's name where two plans of the study place the same."""
+        if construct == HEALTHY or construct in self.study.variants:
+            return construct
+        family = self._family(construct)
+        others = [
+            c
+            for c in self.study.constructs
+            if c != construct and c != HEALTHY and c not in self.study.variants
+        ]
+        if family is None or any(self._family(c) == family for c in others):
+            return Path(construct).stem
+        return family
+
+    def _family(self, construct: str) -> str | None:
+        for step in self.plan(construct).steps:
             if step.step == "place_implant" and "implant" in step.parameters:
                 return str(step.parameters["implant"])
-        return Path(construct).stem
+        return None
 
 
 def run_key(study: Study, spec: RunSpec, registry, full: bool) -> tuple[str, dict[str, Any]]:
@@ -117,6 +121,12 @@ def run_key(study: Study, spec: RunSpec, registry, full: bool) -> tuple[str, dic
         "plugins": registry.versions(),
         "anatomy": study.anatomy,
         "plan_sha256": None if plan is None else hashlib.sha256(plan.read_bytes()).hexdigest(),
+        # only for a variant, so that the key of a plain plan's run stays as it was
+        **(
+            {"variant": study.variants[spec.construct].__dict__}
+            if spec.construct in study.variants
+            else {}
+        ),
         "load_case": spec.load_case.name,
         "parameters": dict(spec.load_case.parameters),
         "mesh": study.settings_values(full),

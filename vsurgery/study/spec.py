@@ -25,6 +25,10 @@ E x 0.9 and x 1.1), the artefact filter of the implant's peak stress and the rep
     constructs = ["dorsal", "radial"]   # optional: the runs it applies to
     load_cases = ["max-grip"]
 
+A construct may be a table instead of a plan file: ``{ name = "radial-turned-6", plan =
+"plans/fca-radial.toml", placement = { spin_deg = -6.0 } }``, the plan with its implant
+placed otherwise (`ConstructVariant`).
+
 The same is a `Study` in Python. Every key is checked against `study_schema` before any
 work starts: an unknown key, a wrong type or a value out of range is an `InputError` with
 the file and line; names no plugin provides are refused by `Study.check`.
@@ -33,7 +37,7 @@ the file and line; names no plugin provides are refused by `Study.check`.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -70,6 +74,55 @@ class Variation:
 
 
 @dataclass(frozen=True)
+class ConstructVariant:
+    """A construct given as a table, called `name` in the study's runs and report: the
+    `plan` file (relative to the study's folder; None: no surgery, the healthy anatomy)
+    with `placement` and `parameters` laid over those of each of its ``place_implant``
+    steps (a key given here replaces the plan's: a plate-placement or plate-size sweep),
+    on the `anatomy` (a source, a name or a folder relative to the study's; None: the
+    plan's, or the study's for no plan) made `scale` times larger (a cohort's size
+    variant, `vsurgery.anatomy.model.Anatomy.scaled`)."""
+
+    name: str
+    plan: str | None = None
+    placement: Mapping[str, Any] = field(default_factory=dict)
+    parameters: Mapping[str, Any] = field(default_factory=dict)
+    anatomy: str | None = None
+    scale: float = 1.0
+
+    def applied_to(self, plan, folder: Path, registry):  # -> SurgicalPlan, imported lazily
+        """Return `plan` (a `SurgicalPlan`; the healthy anatomy's for no plan) on this
+        construct's anatomy, with its placement and parameters over those of the plan's
+        ``place_implant`` steps; an `InputError` if they are given and it has none."""
+        from vsurgery.surgery.plan import PlanStep, source_beside
+
+        steps = []
+        for step in plan.steps:
+            if step.step == "place_implant":
+                values = dict(step.parameters)
+                for key in ("placement", "parameters"):
+                    given = getattr(self, key)
+                    if given:
+                        values[key] = {**dict(values.get(key, {})), **given}
+                step = PlanStep(step.step, values)
+            steps.append(step)
+        placed = any(step.step == "place_implant" for step in steps)
+        if (self.placement or self.parameters) and not placed:
+            raise InputError(
+                f"construct {self.name!r}: its plan places no implant for the placement or "
+                "parameters given"
+            )
+        anatomy = plan.anatomy if self.anatomy is None else source_beside(self.anatomy, folder)
+        if self.scale != 1.0:
+            from vsurgery.anatomy import load_anatomy
+
+            if isinstance(anatomy, str):
+                anatomy = load_anatomy(anatomy, registry)
+            anatomy = anatomy.scaled(self.scale)
+        return replace(plan, steps=tuple(steps), anatomy=anatomy)
+
+
+@dataclass(frozen=True)
 class LoadCaseRun:
     """A load case of the study: its plugin's name and the parameters given."""
 
@@ -96,6 +149,7 @@ class Study:
     reporters: tuple[str, ...] = ("results-json", "markdown", "html")
     folder: Path = Path()
     source: str = ""
+    variants: Mapping[str, ConstructVariant] = field(default_factory=dict)
 
     @classmethod
     def from_toml(cls, path: str | Path) -> Study:
@@ -126,6 +180,32 @@ class Study:
                     f"load case {index + 1} is neither a name nor a table with a name",
                     ("load_cases", index),
                 )
+        constructs, variants = [], {}
+        for index, entry in enumerate(data["constructs"]):
+            if isinstance(entry, str):
+                constructs.append(entry)
+                continue
+            if not isinstance(entry, dict):
+                raise file.error(
+                    f"construct {index + 1} is neither a plan file (or healthy) nor a table "
+                    "of a name, a plan and its placement",
+                    ("constructs", index),
+                )
+            file.check(variant_schema(), entry, ("constructs", index))
+            if entry["name"] in (*constructs, HEALTHY):
+                raise file.error(
+                    f"construct name {entry['name']!r} is used twice (or is healthy's)",
+                    ("constructs", index, "name"),
+                )
+            constructs.append(entry["name"])
+            variants[entry["name"]] = ConstructVariant(
+                entry["name"],
+                entry.get("plan"),
+                dict(entry.get("placement", {})),
+                dict(entry.get("parameters", {})),
+                entry.get("anatomy"),
+                float(entry.get("scale", 1.0)),
+            )
         variations = tuple(
             Variation(
                 v["name"],
@@ -147,7 +227,7 @@ class Study:
         return cls(
             name=data["name"],
             anatomy=data["anatomy"],
-            constructs=tuple(data["constructs"]),
+            constructs=tuple(constructs),
             load_cases=tuple(loads),
             title=data.get("title", ""),
             resolution=data.get("resolution", "demo"),
@@ -159,6 +239,7 @@ class Study:
             reporters=tuple(data.get("reporters", cls.reporters)),
             folder=folder,
             source=source,
+            variants=variants,
         )
 
     def settings_values(self, full: bool = False) -> dict[str, float]:
@@ -168,7 +249,25 @@ class Study:
 
     def plan_path(self, construct: str) -> Path | None:
         """Return the plan file of `construct` (None for the healthy anatomy)."""
+        if construct in self.variants:
+            plan = self.variants[construct].plan
+            return None if plan is None else self.folder / plan
         return None if construct == HEALTHY else (self.folder / construct)
+
+    def plan(self, construct: str, registry):  # -> SurgicalPlan, imported lazily
+        """Return the surgical plan of `construct`: its plan file's, or no surgery on the
+        study's anatomy for ``healthy``; a construct table's laid over it
+        (`ConstructVariant.applied_to`)."""
+        from vsurgery.surgery.plan import SurgicalPlan
+
+        path = self.plan_path(construct)
+        plan = (
+            SurgicalPlan(anatomy=self.anatomy, steps=(), name=HEALTHY)
+            if path is None
+            else SurgicalPlan.from_toml(path)
+        )
+        variant = self.variants.get(construct)
+        return plan if variant is None else variant.applied_to(plan, self.folder, registry)
 
     def check(self, registry) -> None:
         """Refuse, before any work, what no plugin provides or no file holds: the load
@@ -181,6 +280,13 @@ class Study:
             path = self.plan_path(construct)
             if path is not None and not path.is_file():
                 raise InputError(f"study {self.name!r}: construct plan {path} does not exist")
+        for variant in self.variants.values():
+            try:
+                self.plan(variant.name, registry).check(registry)
+            except InputError as exc:
+                raise InputError(
+                    f"study {self.name!r}: construct {variant.name!r}: {exc}"
+                ) from None
         for case in self.load_cases:
             registry.load_case(case.name).resolve(dict(case.parameters))
         solver = registry.solver(self.solver)
@@ -236,8 +342,8 @@ def study_schema() -> Parameter:
                 name="constructs",
                 type=list,
                 required=True,
-                each=Parameter(name="constructs", type=str),
-                description='"healthy" or surgical plan files',
+                description='"healthy", surgical plan files, or tables of a name, a plan and '
+                "the placement or implant parameters laid over the plan's",
             ),
             Parameter(
                 name="load_cases",
@@ -265,6 +371,30 @@ def study_schema() -> Parameter:
                 ),
             ),
             _names("reporters", "the reporters that write the study's outputs"),
+        ),
+    )
+
+
+def variant_schema() -> Parameter:
+    """Return the keys of a construct given as a table (`ConstructVariant`)."""
+    from vsurgery.surgery.steps import PLACEMENT
+
+    return Parameter(
+        name="construct",
+        type=dict,
+        fields=(
+            Parameter(name="name", type=str, required=True),
+            Parameter(name="plan", type=str, description="a plan file (none: no surgery)"),
+            Parameter(name="anatomy", type=str, description="an anatomy source"),
+            Parameter(
+                name="scale",
+                type=float,
+                minimum=0.5,
+                maximum=2.0,
+                description="the anatomy made this many times larger",
+            ),
+            Parameter(name="placement", type=dict, fields=PLACEMENT),
+            Parameter(name="parameters", type=dict, description="the implant family's parameters"),
         ),
     )
 
