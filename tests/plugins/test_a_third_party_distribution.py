@@ -220,3 +220,75 @@ def test_an_implant_ligament_model_load_case_material_and_reporter_all_take_effe
             "implant_peak_MPa": str(metrics["implant"]["peak_von_mises_MPa"]["raw"]),
         }
     ]
+
+
+@pytest.mark.calculix
+@pytest.mark.skipif(find_ccx() is None, reason="ccx is not installed")
+def test_a_study_on_a_local_dask_cluster_gives_the_numbers_of_one_run_in_process(
+    make_distribution, tmp_path, monkeypatch, capsys
+):
+    """The acme study with a sensitivity (two runs), once in this process and once sent to
+    a real local Dask cluster of two worker processes (`--workers 2`); the workers find
+    the distribution as this process does. Both use the same meshes (fTetWild's differ run
+    to run), each its own cache of runs, so that both compute every run."""
+    from vsurgery.cli import main
+
+    make_distribution("acme-surgery", "1.0", {"acme": "acme_surgery"}, {"acme_surgery": ACME})
+    study = tmp_path / "study"
+    study.mkdir()
+    (study / "acme.toml").write_text(
+        STUDY + '\n[[variations]]\nname = "plate-E-x0.5"\ntissue = "plate"\nconstant = "E"\n'
+        "factor = 0.5\n"
+    )
+    (study / "bridge.toml").write_text(PLAN)
+    here, there = tmp_path / "cache-here", tmp_path / "cache-there"
+    run = ["--block", "wrist", "run", str(study / "acme.toml"), "--out"]
+    monkeypatch.setenv("VSURGERY_CACHE_DIR", str(here))
+    assert main([*run, str(tmp_path / "in-process")]) == 0
+    there.mkdir()
+    for mesh in here.glob("tetmesh-*"):
+        (there / mesh.name).symlink_to(mesh)
+    monkeypatch.setenv("VSURGERY_CACHE_DIR", str(there))
+    capsys.readouterr()
+    assert main([*run, str(tmp_path / "on-dask"), "--workers", "2"]) == 0
+    assert "to the Dask scheduler at tcp://127.0.0.1:" in capsys.readouterr().err
+    local, remote = (
+        json.loads((tmp_path / name / "results.json").read_text())["runs"]
+        for name in ("in-process", "on-dask")
+    )
+    assert [r["id"] for r in remote] == [r["id"] for r in local]
+    assert len(local) == 2 and all(r["status"] == "solved" and not r["cached"] for r in remote)
+    for a, b in zip(local, remote, strict=True):
+        assert b["inputs"] == a["inputs"]
+        peak = a["metrics"]["implant"]["peak_von_mises_MPa"]["raw"]
+        assert b["metrics"]["implant"]["peak_von_mises_MPa"]["raw"] == pytest.approx(peak)
+        assert b["metrics"]["equilibrium_error"] < 1e-6
+        forces = a["metrics"]["joint_forces"]["block-a-block-b"]["force_N"]
+        assert b["metrics"]["joint_forces"]["block-a-block-b"]["force_N"] == pytest.approx(
+            forces, abs=1e-9
+        )
+        assert (tmp_path / "on-dask" / b["files"]["solution.vtu"]).is_file()
+    # The halved plate modulus changed the answer (each run is its own).
+    assert local[0]["metrics"]["implant"] != local[1]["metrics"]["implant"]
+
+
+@pytest.mark.parametrize(
+    ("option", "message"),
+    [
+        (["--workers", "0"], "--workers 0: expected 1 to 256"),
+        (["--scheduler", "localhost:8786"], "expected a scheduler's address, tcp://HOST:PORT"),
+        (["--workers", "2", "--scheduler", "tcp://h:1"], "not allowed with argument"),
+    ],
+)
+def test_a_wrong_cluster_is_refused_before_any_run(tmp_path, capsys, option, message):
+    from vsurgery.cli import main
+
+    study = tmp_path / "study.toml"
+    study.write_text(STUDY.replace("bridge.toml", "missing.toml"))
+    try:
+        status = main(["run", str(study), "--out", str(tmp_path / "out"), *option])
+    except SystemExit as exc:  # argparse's own refusal
+        status = exc.code
+    assert status == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()

@@ -29,6 +29,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         action="store_true",
         help="the study's full resolution (bones at 1.8 mm) instead of the study file's",
     )
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help="compute the runs on N local worker processes side by side (a Dask cluster "
+        "the study starts, listening on loopback only); default: one after the other in "
+        "this process",
+    )
+    where.add_argument(
+        "--scheduler",
+        metavar="tcp://HOST:PORT",
+        help="send the runs to an existing Dask cluster (its workers need vsurgery, the "
+        "same plugins and the study's folder at the same path)",
+    )
     parser.set_defaults(run=run)
     init = subparsers.add_parser(
         "init",
@@ -44,14 +59,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the study; print the path of the report."""
     from vsurgery.cli import registry_from, show_solver_progress
+    from vsurgery.study.cluster import Cluster
     from vsurgery.study.runner import run_study
     from vsurgery.study.spec import study_of
 
     registry = registry_from(args)
     study = study_of(args.study, registry)
+    cluster = None
+    if args.workers is not None or args.scheduler is not None:
+        cluster = Cluster(args.scheduler, args.workers, tuple(args.block))
     out = args.output.path(".")
     show_solver_progress()  # a run takes minutes: each increment as it converges
-    results = run_study(study, registry, out, full=args.full)
+    results = run_study(study, registry, out, full=args.full, cluster=cluster)
     written = []
     for name in study.reporters:
         written += registry.reporter(name).write(results, out)

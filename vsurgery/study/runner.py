@@ -6,7 +6,9 @@ plugin's version) hash to its key. A finished run is kept in the cache
 (``$VSURGERY_CACHE_DIR/study-runs/KEY/``), moved there in one rename from a folder it was
 written in: a study interrupted (Ctrl-C, kill -9) keeps the runs it finished and none half
 written, and the next start runs only the rest; an unchanged re-run computes nothing. A run
-that fails is reported with its error and the others go on; failures are not cached.
+that fails is reported with its error and the others go on; failures are not cached. The
+runs not in the cache are computed one after the other in this process, or side by side on
+a Dask cluster (`vsurgery.study.cluster`, `compute_run`).
 
 `run_study` returns what ``results.json`` holds (`RESULTS_SCHEMA_VERSION`, documented in
 ``docs/study.md``) and copies each run's files under ``runs/ID/`` of the output folder.
@@ -34,6 +36,7 @@ from vsurgery.errors import VSurgeryError
 from vsurgery.io import to_jsonable, write_json
 from vsurgery.report.comparison import BASELINE, HEALTHY
 from vsurgery.report.evaluation import summary_line
+from vsurgery.study.cluster import Cluster
 from vsurgery.study.spec import LoadCaseRun, Study, Variation
 
 #: The version of results.json's layout (docs/study.md).
@@ -228,75 +231,123 @@ def _compute(study, spec, registry, constructs, full, folder: Path, say) -> dict
     }
 
 
+def compute_run(study: Study, spec: RunSpec, full: bool, blocked: tuple[str, ...]) -> dict:
+    """Compute one run where it is sent (a Dask worker: `vsurgery.study.cluster`) and
+    return its files and run.json's data, ``{"record": ..., "files": {name: bytes}}``, or
+    ``{"error": message}`` for a run that fails as a user's error does."""
+    import tempfile
+
+    from vsurgery.plugins.manager import get_plugin_manager
+    from vsurgery.plugins.registry import Registry
+
+    registry = Registry(get_plugin_manager(blocked=blocked))
+    with tempfile.TemporaryDirectory(prefix="vsurgery-run-") as scratch:
+        folder = Path(scratch)
+        try:
+            record = _compute(
+                study, spec, registry, Constructs(study, registry), full, folder, _say
+            )
+        except VSurgeryError as exc:
+            return {"error": str(exc)}
+        files = {name: (folder / name).read_bytes() for name in RUN_FILES if name != "run.json"}
+    return {"record": record, "files": files}
+
+
+def _written(outcome: dict) -> Callable[[Path], dict[str, Any]]:
+    """Return a `_finish` computation that writes a run `compute_run` returned."""
+
+    def write(folder: Path) -> dict[str, Any]:
+        for name, data in outcome["files"].items():
+            (folder / name).write_bytes(data)
+        return outcome["record"]
+
+    return write
+
+
 def run_study(
     study: Study,
     registry,
     out: Path,
     full: bool = False,
     progress: Callable[[str], None] | None = None,
+    cluster: Cluster | None = None,
 ) -> dict[str, Any]:
     """Run every run of `study` (cached ones are read), copy their files under
-    ``out/runs/ID/`` and return results.json's data (see the module)."""
+    ``out/runs/ID/`` and return results.json's data (see the module). The runs not in the
+    cache are computed in this process, one after the other, or on `cluster`, side by
+    side."""
     study.check(registry)
     say = progress or _say
     constructs = Constructs(study, registry)
     specs = expand(study)
     store = cache_folder() / RUNS_FOLDER
-    entries = []
+    entries, tells = [], []
     started = time.perf_counter()
     for index, spec in enumerate(specs, start=1):
         label = constructs.label(spec.construct)
         run_id = f"{label}--{spec.load_case.name}--{spec.variation_name}"
         key, inputs = run_key(study, spec, registry, full)
-        cached = store / key
-        entry: dict[str, Any] = {
-            "id": run_id,
-            "construct": label,
-            "plan": spec.construct,
-            "load_case": spec.load_case.name,
-            "parameters": dict(spec.load_case.parameters),
-            "variation": spec.variation_name,
-            "inputs": inputs | {"key": key},
-        }
+        entries.append(
+            {
+                "id": run_id,
+                "construct": label,
+                "plan": spec.construct,
+                "load_case": spec.load_case.name,
+                "parameters": dict(spec.load_case.parameters),
+                "variation": spec.variation_name,
+                "inputs": inputs | {"key": key},
+                "cached": _complete(store / key),
+            }
+        )
 
         def tell(what: str, index=index, run_id=run_id) -> None:
             say(f"[{index}/{len(specs)}] {run_id}: {what}")
 
-        if _complete(cached):
-            tell("cached")
-            entry["cached"] = True
-        else:
-            entry["cached"] = False
-            try:
-                _finish(
-                    cached,
-                    lambda folder, spec=spec, tell=tell: _compute(
-                        study, spec, registry, constructs, full, folder, tell
-                    ),
-                )
-            except VSurgeryError as exc:
-                tell(f"failed: {exc}")
-                entries.append(entry | {"status": "failed", "error": str(exc)})
-                continue
-        record = json.loads((cached / "run.json").read_text())
-        metrics = json.loads((cached / "evaluation.json").read_text())
-        target = out / "runs" / run_id
-        target.mkdir(parents=True, exist_ok=True)
-        for name in RUN_FILES:
-            _link_or_copy(cached / name, target / name)
-        entries.append(
-            entry
-            | {
-                "status": "solved",
-                "metrics": metrics,
-                "solver": record["solver"],
-                "seconds": record["seconds"],
-                "nodes": record["nodes"],
-                "elements": record["elements"],
-                "files": {name: f"runs/{run_id}/{name}" for name in RUN_FILES},
+        tells.append(tell)
+    todo = [k for k, entry in enumerate(entries) if not entry["cached"]]
+    for k, entry in enumerate(entries):
+        if entry["cached"]:
+            tells[k]("cached")
+    errors: dict[int, str] = {}
+
+    def finished(k: int, compute: Callable[[Path], dict[str, Any]]) -> None:
+        try:
+            _finish(store / entries[k]["inputs"]["key"], compute)
+        except VSurgeryError as exc:
+            errors[k] = str(exc)
+            tells[k](f"failed: {exc}")
+            return
+        _publish(entries[k], store, out, tells[k])
+
+    if cluster is None or not todo:
+        for k in todo:
+            finished(
+                k,
+                lambda folder, spec=specs[k], tell=tells[k]: _compute(
+                    study, spec, registry, constructs, full, folder, tell
+                ),
+            )
+    else:
+        import distributed
+
+        with cluster.client() as client:
+            say(f"sending {len(todo)} run(s) to the Dask scheduler at {client.scheduler.address}")
+            futures = {
+                client.submit(compute_run, study, specs[k], full, cluster.blocked, pure=False): k
+                for k in todo
             }
-        )
-        tell(summary_line(metrics))
+            for future in distributed.as_completed(futures):
+                k, outcome = futures[future], future.result()
+                if "error" in outcome:
+                    errors[k] = outcome["error"]
+                    tells[k](f"failed: {outcome['error']}")
+                else:
+                    finished(k, _written(outcome))
+    for k, entry in enumerate(entries):
+        if entry["cached"]:
+            _publish(entry, store, out, tells[k])
+        elif k in errors:
+            entry |= {"status": "failed", "error": errors[k]}
     return {
         "schema_version": RESULTS_SCHEMA_VERSION,
         "study": {
@@ -315,6 +366,29 @@ def run_study(
         "seconds": time.perf_counter() - started,
         "runs": entries,
     }
+
+
+def _publish(entry: dict[str, Any], store: Path, out: Path, tell: Callable[[str], None]) -> None:
+    """Copy a finished run's files from the cache under ``out/runs/ID/`` and fill in its
+    entry of results.json."""
+    cached = store / entry["inputs"]["key"]
+    run_id = entry["id"]
+    record = json.loads((cached / "run.json").read_text())
+    metrics = json.loads((cached / "evaluation.json").read_text())
+    target = out / "runs" / run_id
+    target.mkdir(parents=True, exist_ok=True)
+    for name in RUN_FILES:
+        _link_or_copy(cached / name, target / name)
+    entry |= {
+        "status": "solved",
+        "metrics": metrics,
+        "solver": record["solver"],
+        "seconds": record["seconds"],
+        "nodes": record["nodes"],
+        "elements": record["elements"],
+        "files": {name: f"runs/{run_id}/{name}" for name in RUN_FILES},
+    }
+    tell(summary_line(metrics))
 
 
 def _complete(folder: Path) -> bool:
