@@ -245,8 +245,9 @@ def run_step(
                         f"settling at the full load failed {failures} times in a row ({why}), "
                         f"the stabilisation still carrying {100 * carried:.2f}% of the load"
                     )
-                    error = _stopped(c, progress, u, states, f"step {step.name!r}: {message}")
-                    raise error from None
+                    raise _stopped(
+                        c, progress, u, states, f"step {step.name!r}: {message}"
+                    ) from None
                 continue
             progress.say(
                 f"step {step.name!r}: increment to t = {t + dt:.4g} s failed ({why}); cutting back"
