@@ -4,6 +4,7 @@ mesh (`COARSE_MODEL`), checked against what the reference study says it must hol
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -16,7 +17,8 @@ from vsurgery.model.materials import CARTILAGE_E
 from vsurgery.model.summary import model_summary
 from vsurgery.plugins.manager import get_plugin_manager
 from vsurgery.plugins.registry import Registry
-from vsurgery.report.evaluation import screw_sections
+from vsurgery.report.evaluation import equilibrium_error, screw_sections
+from vsurgery.solvers import calculix
 from vsurgery.solvers.solution import Solution
 from vsurgery.surgery.state.ligaments import GRAZE_MM
 
@@ -254,6 +256,41 @@ def test_unknown_load_cases_and_mesh_sizes_are_refused(healthy_construct):
         ModelSettings(mesh_size=0.1)
     with pytest.raises(InputError, match="extension"):
         registry.load_case("push-up").resolve({"extension": 90.0})
+
+
+@pytest.mark.skipif(calculix.find_ccx() is None, reason="ccx is not installed")
+def test_ccx_solves_the_dorsal_grip_deck_to_its_first_increment(coarse_model, fca_constructs):
+    """The deck runs through ccx (issue 11): the dorsal construct under the grip, with
+    every kind of interaction the wrist has (cartilage contact, the plate on the bones,
+    tension-only and compression-only springs, rigid connectors, ties, the metacarpals'
+    *TRANSFORM), solved to a tenth of the grip, the first increment of the whole step
+    (about 3 minutes, the suite's longest test; the whole grip: docs/evaluation.md).
+    ccx's reactions balance the load, and the radius and ulna carry most of its axial
+    part, the radius more: the rest is carried across the metacarpals' own axes, which
+    lean off the forearm's, by the boundary conditions that let each slide only along its
+    own (measured: 85%)."""
+    built = coarse_model(fca_constructs["dorsal"], "max-grip")
+    [step] = built.model.steps
+    tenth = replace(
+        step,
+        initial_increment=step.time,
+        maximum_increment=step.time,
+        minimum_increment=0.01 * step.time,
+        max_increments=10,
+        loads=tuple(replace(load, forces=0.1 * load.forces) for load in step.loads),
+    )
+    model = replace(built.model, steps=(tenth,))
+    solution = calculix.solve(model, timeout=1800.0)
+    assert equilibrium_error(model, solution) < 0.005
+    distal = np.asarray(built.builder.frame.distal)
+    applied = -sum(load.forces.sum(axis=0) for load in tenth.loads) @ distal
+    assert applied > 20.0  # a tenth of the grip, pressing the hand proximally
+    radius, ulna = (
+        sum(f @ distal for name, f in solution.reactions.items() if name.startswith(bone))
+        for bone in ("radius", "ulna")
+    )
+    assert 0.7 * applied < radius + ulna < applied
+    assert radius > ulna > 0.0
 
 
 def test_the_cli_writes_the_three_files(tmp_path, capsys):
