@@ -23,7 +23,7 @@ from vsurgery.fe.model import (
 )
 from vsurgery.model.parts import quadratic
 from vsurgery.model.tetmesh import tetrahedralize
-from vsurgery.report.evaluation import ZONE_SHARE, high_stress_zone
+from vsurgery.report.evaluation import HOT_SPOT_MM3, ZONE_SHARE, hot_spot, high_stress_zone
 from vsurgery.report.sections import section_stress
 from vsurgery.solvers.embedded.solver import solve
 
@@ -41,7 +41,7 @@ def cantilever():
     load = np.tile(np.array([SHEAR, 0.0, PULL]) / len(tip), (len(tip), 1))
     model = FEModel(
         nodes=nodes,
-        blocks=(ElementBlock("screw", "C3D10", conn, region="plate"),),
+        blocks=(ElementBlock("screw", "C3D10", conn, region="plate", part="screw"),),
         materials=(Material.linear_elastic("ti", 110000.0, 0.33),),
         sections=(Section("screw", "ti"),),
         node_sets=(NodeSet("base", base), NodeSet("tip", tip)),
@@ -103,3 +103,29 @@ def test_the_high_stress_zone_is_the_tension_side_at_the_clamp(cantilever):
     assert zone["centre_mm"][2] < LENGTH / 3
     assert ZONE_SHARE * peak < zone["mean_von_mises_MPa"] < peak
     assert not zone["at_screw_hole"]
+
+
+def beam_hot_spot(volume: float) -> float:
+    """Beam theory's mean axial stress over the most stressed `volume` mm^3 of the
+    cantilever: sigma = N / A + M(z) x / I, integrated on a grid of the cylinder."""
+    area, inertia = np.pi * RADIUS**2, np.pi * RADIUS**4 / 4
+    x = np.linspace(-RADIUS, RADIUS, 121)
+    z = np.linspace(0.0, LENGTH, 801)
+    across, _ = np.meshgrid(x, x, indexing="ij")
+    inside = np.add.outer(x**2, x**2) <= RADIUS**2
+    stress = PULL / area + SHEAR * (LENGTH - z[:, None]) * across[inside][None, :] / inertia
+    cell = (x[1] - x[0]) ** 2 * (z[1] - z[0])
+    hottest = np.sort(np.abs(stress).ravel())[::-1][: int(round(volume / cell))]
+    return float(hottest.mean())
+
+
+def test_the_hot_spot_is_beam_theorys_most_stressed_volume(cantilever):
+    # Measured on fTetWild meshes of 0.9, 0.6 and 0.4 mm: 123.2, 123.9, 124.9 MPa over
+    # 1 mm^3 (the peak: 147, 145, 151 MPa), 4% under beam theory's 129.3 MPa, which
+    # leaves out the clamp's restraint of the cross-section's Poisson contraction.
+    model, solution = cantilever
+    spot = hot_spot(model, solution, [0])
+    assert spot["volume_mm3"] == HOT_SPOT_MM3 == 1.0
+    assert spot["part"] == "screw"
+    assert spot["implant_MPa"] == spot["by_part_MPa"]["screw"]
+    assert spot["implant_MPa"] == pytest.approx(beam_hot_spot(HOT_SPOT_MM3), rel=0.06)

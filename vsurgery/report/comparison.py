@@ -3,13 +3,15 @@
 `comparison_rows` gives one row per solved run of the baseline (construct x load case) with
 the implant's peak von Mises stress (raw and filtered), the load shares and the checks;
 `verdict` writes the paragraph that answers the surgeon's question: under each load case,
-which construct's implant carries the lower filtered peak, by how much, and whether the
-ranking holds in every variation of the study.
+which construct's implant carries the lower filtered peak, by how much, whether the
+ranking holds in every variation of the study, and whether the hot spot (the mean over the
+implant's most stressed volume, which converges as the mesh is refined where the peak does
+not) ranks the constructs the same way.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 #: The construct that is the anatomy without surgery.
@@ -38,6 +40,15 @@ def peak(run: Mapping[str, Any], which: str = "filtered") -> float | None:
     return None if implant is None else float(implant["peak_von_mises_MPa"][which])
 
 
+def hot_spot(run: Mapping[str, Any]) -> float | None:
+    """Return the run's implant hot-spot stress, MPa: the mean von Mises over its most
+    stressed volume (`vsurgery.report.evaluation.hot_spot`; None without an implant, or
+    for a run evaluated before it was read)."""
+    implant = run["metrics"].get("implant")
+    spot = None if implant is None else implant.get("hot_spot")
+    return None if spot is None else float(spot["implant_MPa"])
+
+
 def comparison_rows(results: Mapping[str, Any]) -> list[dict[str, Any]]:
     """Return one row per baseline run: construct, load case, peaks, where the filtered
     peak is, what the filter dropped, load shares, equilibrium."""
@@ -51,6 +62,7 @@ def comparison_rows(results: Mapping[str, Any]) -> list[dict[str, Any]]:
                 "load_case": run["load_case"],
                 "peak_raw_MPa": peak(run, "raw"),
                 "peak_filtered_MPa": peak(run, "filtered"),
+                "hot_spot_MPa": hot_spot(run),
                 "peak_at": None
                 if implant is None
                 else f"{implant['peak']['filtered']['part']}, {implant['peak']['filtered']['at']}",
@@ -72,12 +84,16 @@ def comparison_rows(results: Mapping[str, Any]) -> list[dict[str, Any]]:
     return rows
 
 
-def rankings(results: Mapping[str, Any], variation: str = BASELINE) -> dict[str, list]:
-    """Return, per load case, the implant constructs ordered by filtered peak (lowest
-    first) as (construct, MPa)."""
+def rankings(
+    results: Mapping[str, Any],
+    variation: str = BASELINE,
+    measure: Callable[[Mapping[str, Any]], float | None] = peak,
+) -> dict[str, list]:
+    """Return, per load case, the implant constructs ordered by `measure` (the filtered
+    peak; `hot_spot`), lowest first, as (construct, MPa)."""
     ranked: dict[str, list] = {}
     for run in solved(results, variation):
-        value = peak(run)
+        value = measure(run)
         if run["construct"] == HEALTHY or value is None:
             continue
         ranked.setdefault(run["load_case"], []).append((run["construct"], value))
@@ -103,6 +119,25 @@ def verdict(results: Mapping[str, Any]) -> list[str]:
             f"stress after the artefact filter: {low:.0f} MPa against {high:.0f} MPa for the "
             f"{second} construct, {share:.0%} lower."
         )
+        spots = rankings(results, measure=hot_spot).get(case, [])
+        if len(spots) >= 2:
+            (cool, a), (hot, b) = spots[0], spots[1]
+            volume = next(
+                r["metrics"]["implant"]["hot_spot"]["volume_mm3"]
+                for r in solved(results)
+                if r["load_case"] == case and hot_spot(r) is not None
+            )
+            sentence += (
+                f" By the hot spot (the mean over the implant's most stressed {volume:g} "
+                "mm^3, which converges as the mesh is refined where the peak does not), "
+                + (
+                    f"the {cool} construct is lower too: {a:.0f} against {b:.0f} MPa."
+                    if cool == best
+                    else f"the order is the other way round: the {cool} construct's is "
+                    f"{a:.0f} MPa against {b:.0f} MPa for the {hot} construct, so the peaks' "
+                    "ranking is not one the mesh can be trusted with."
+                )
+            )
         held, tried = [], []
         for name in variations:
             other = rankings(results, name).get(case)

@@ -55,6 +55,10 @@ ZONE_SHARE = 0.5
 SLAB_ELEMENTS = 0.75
 #: Bone elements whose centre lies this close to an implant node are next to it, mm.
 NEXT_TO_IMPLANT_MM = 1.0
+#: The hot spot of a plate or screw is its most stressed this much volume, mm^3
+#: (`hot_spot`): a fixed volume, so that its mean stress converges as the mesh is refined
+#: where the peak, at a bonded corner, does not.
+HOT_SPOT_MM3 = 1.0
 
 
 @dataclass(frozen=True)
@@ -255,6 +259,7 @@ def implant_stress(built, solution: Solution, artefacts: ArtefactFilter) -> dict
         "plate_zone": high_stress_zone(
             model, solution, plate, ~dropped[np.isin(block_of, plate)], interface
         ),
+        "hot_spot": hot_spot(model, solution, implant_blocks),
         "screws": screw_sections(built, solution),
         "bone_next_to_implant": bone_next_to_implant(built, solution),
     }
@@ -302,6 +307,45 @@ def high_stress_zone(
         "centre_mm": centre.reshape(-1, 3).mean(axis=0).tolist(),
         "at_screw_hole": bool(interface[conn[zone]].any()),
     }
+
+
+def hot_spot(model, solution: Solution, blocks: list[int]) -> dict[str, Any]:
+    """Return the implant's hot spots: for each part (plate, screw) of `blocks`, the
+    volume-weighted mean von Mises stress (of each element's mean stress, as
+    ``solution.vtu`` shows it) over its most stressed `HOT_SPOT_MM3` of volume, MPa, and
+    the largest of them (``implant_MPa``, with its ``part``). Unlike the peak, which sits
+    at a corner of a bonded interface and grows as the mesh is refined, the mean over a
+    fixed volume converges (docs/evaluation.md); no artefact filter applies to it."""
+    stress, volume, part = [], [], []
+    for i in blocks:
+        block = model.blocks[i]
+        kind = element_type(block.element)
+        stress.append(von_mises(solution.stress[i].mean(axis=1)))
+        volume.append(np.abs(element_volumes(model.nodes, block.connectivity, kind)))
+        part.append(np.full(len(block), block.part))
+    stress, volume, part = map(np.concatenate, (stress, volume, part))
+    by_part = {
+        str(name): _hottest_mean(stress[part == name], volume[part == name], HOT_SPOT_MM3)
+        for name in sorted(set(part.tolist()))
+    }
+    worst = max(by_part, key=by_part.get)
+    return {
+        "volume_mm3": HOT_SPOT_MM3,
+        "by_part_MPa": by_part,
+        "implant_MPa": by_part[worst],
+        "part": worst,
+    }
+
+
+def _hottest_mean(stress: np.ndarray, volume: np.ndarray, amount: float) -> float:
+    """Return the volume-weighted mean of `stress` (m,) over the most stressed `amount`
+    of `volume` (m,), mm^3 (all of it where there is less), the last element counted in
+    part."""
+    order = np.argsort(-stress)
+    taken = np.minimum(
+        volume[order], np.maximum(amount - np.cumsum(volume[order]) + volume[order], 0.0)
+    )
+    return float(np.sum(stress[order] * taken) / max(float(taken.sum()), 1e-300))
 
 
 def screw_sections(built, solution: Solution) -> list[dict[str, Any]]:
