@@ -163,7 +163,7 @@ def _shafts_in_bone(construct, implant) -> list[tuple[float, float]]:
 
 def _accepted(construct) -> None:
     """Assert what a surgeon accepts (issue 16): every screw has 6 mm of its shaft below
-    the plate in bone and 60 % of it, the implants clear the radius to 40 deg of
+    the plate in bone and 60 % of it and its hole drilled, the implants clear the radius to 40 deg of
     extension, no two cartilage layers meet, every ligament's line of action stays out of
     bone, and the check table has nothing to accept: no warning, no failure."""
     from vsurgery.geometry.collision import Collider, intersects
@@ -174,6 +174,10 @@ def _accepted(construct) -> None:
     [implant] = construct.implants
     for inside, share in _shafts_in_bone(construct, implant):
         assert inside >= 6.0 and share >= 0.6
+    for screw in implant.screws:  # its hole drilled in every bone: its axis in none
+        axis = screw.head + np.arange(0.25, screw.length, 0.5)[:, None] * screw.axis
+        for bone, mesh in construct.bones.items():
+            assert not mesh.contains(axis).any(), f"{screw.name} is not drilled in the {bone}"
     sweep = [r for r in table.rows if r.check == "impingement in extension"]
     assert [r.value for r in sweep] == ["none", "none"]
     layers = construct.cartilage

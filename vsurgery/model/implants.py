@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from vsurgery.errors import ModelError
 from vsurgery.model.builder import ModelBuilder
 
 #: A screw face is bonded to a body when its centre lies this close to it, mm (the drill
@@ -83,7 +84,11 @@ def model_implant(
             faces = builder.faces_near(name, builder.surface_mesh(bone), bond)
             faces = faces[~np.isin(body.faces[faces], tied_nodes).any(axis=1)]
             if not len(faces):
-                continue
+                raise ModelError(
+                    f"screw {name} holds the {bone}, but no face of its shaft lies within "
+                    f"{bond:g} mm of the {bone}'s mesh: its hole is not in the bone (not "
+                    "drilled, or closed by the mesh); it would float in the bone"
+                )
             slave = builder.face_surface(f"{name}-in-{bone}", name, faces)
             master = builder.face_surface(
                 f"{bone}-{screw.name}-hole", bone, _near_faces(builder, bone, name, 2 * bond)

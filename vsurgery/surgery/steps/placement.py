@@ -137,8 +137,15 @@ def bone_work(
         ]
         near = [i for i, solid in enumerate(solids) if _overlaps(mesh, solid)]
         if near:
+            # a screw crosses the bone's surface, or lies wholly inside it: a plate seated
+            # in a reamed bed puts a short screw's head below the bone's surface before
+            # the reaming (the shipped wrist's dorsal triquetrum-1 was left undrilled)
             target = Collider.of(mesh)
-            near = [i for i in near if intersects(colliders[i], target)]
+            near = [
+                i
+                for i in near
+                if intersects(colliders[i], target) or mesh.contains(solids[i].vertices[:1])[0]
+            ]
         if not reamers and not near:
             continue
         result, (reamed, drilled) = staged_difference(
