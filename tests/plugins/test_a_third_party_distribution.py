@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from vsurgery.errors import ModelError
 from vsurgery.plugins.manager import get_plugin_manager
 from vsurgery.plugins.registry import Registry
 from vsurgery.solvers.calculix import find_ccx
@@ -211,6 +212,13 @@ def test_an_implant_ligament_model_load_case_material_and_reporter_all_take_effe
     # runs from a cold cache the ends fell where the plate's bending shortens them (0 N)
     ligament_force = metrics["joint_forces"]["block-a-block-b"]["parts_N"]["BL"]
     assert ligament_force[0] <= 0.0
+
+    # A screw left undrilled lies in solid bone with no face near the bone's surface: the
+    # model refuses it by name rather than let it float, untied.
+    (tmp_path / "study" / "undrilled.toml").write_text(PLAN + "drill = false\n")
+    undrilled = SurgicalPlan.from_toml(tmp_path / "study" / "undrilled.toml").run(registry)
+    with pytest.raises(ModelError, match=r"screw bridge-plate-block-\w holds the block-\w"):
+        build_model(undrilled, registry, "acme-pull", {"force": 20.0}, settings)
 
     # The reporter: its file, with the run's peak as results.json has it.
     rows = list(csv.DictReader((tmp_path / "out" / "peaks.csv").read_text().splitlines()))
