@@ -19,8 +19,8 @@ def run(construct: str, case: str, peak: float, spot: float | None, variation="b
     }
 
 
-def results(*runs):
-    return {"runs": list(runs), "study": {"variations": []}}
+def results(*runs, bones=1.8):
+    return {"runs": list(runs), "study": {"variations": [], "mesh": {"mesh_size": bones}}}
 
 
 def test_the_constructs_are_ranked_by_peak_and_by_hot_spot():
@@ -49,3 +49,11 @@ def test_a_run_evaluated_before_the_hot_spot_was_read_is_ranked_by_peak_alone():
     study = results(run("dorsal", "max-grip", 108.0, None), run("radial", "max-grip", 72.0, None))
     [sentence] = verdict(study)
     assert "72 MPa against 108 MPa" in sentence and "hot spot" not in sentence
+
+
+def test_a_ranking_on_coarse_bones_is_said_to_say_little():
+    runs = (run("dorsal", "max-grip", 108.0, 30.0), run("radial", "max-grip", 72.0, 20.0))
+    assert len(verdict(results(*runs, bones=1.8))) == 1
+    _, caution = verdict(results(*runs, bones=5.0))
+    assert caution.startswith("The bones were meshed at 5 mm, coarser than 2.5 mm")
+    assert "do not yet say which construct is better" in caution

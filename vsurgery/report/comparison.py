@@ -4,9 +4,10 @@
 the implant's peak von Mises stress (raw and filtered), the load shares and the checks;
 `verdict` writes the paragraph that answers the surgeon's question: under each load case,
 which construct's implant carries the lower filtered peak, by how much, whether the
-ranking holds in every variation of the study, and whether the hot spot (the mean over the
-implant's most stressed volume, which converges as the mesh is refined where the peak does
-not) ranks the constructs the same way.
+ranking holds in every variation of the study, whether the hot spot (the mean over the
+implant's most stressed volume, which does not grow with the implant's mesh as the peak
+does) ranks the constructs the same way, and, where the bones were meshed coarsely, that
+the ranking says little.
 """
 
 from __future__ import annotations
@@ -18,6 +19,11 @@ from typing import Any
 HEALTHY = "healthy"
 #: The variation that changes nothing.
 BASELINE = "baseline"
+#: Bones meshed coarser than this (mm) leave the implant's stresses to the mesh: at 5 mm,
+#: two meshings of the radial construct under the grip (fTetWild's differ from run to
+#: run) gave implant peaks of 63 and 151 MPa and hot spots of 25 and 53 MPa: the bone's
+#: elements there are twice the screws' diameter (docs/evaluation.md).
+COARSE_BONES_MM = 2.5
 
 
 def solved(results: Mapping[str, Any], variation: str | None = BASELINE) -> list[dict]:
@@ -129,7 +135,8 @@ def verdict(results: Mapping[str, Any]) -> list[str]:
             )
             sentence += (
                 f" By the hot spot (the mean over the implant's most stressed {volume:g} "
-                "mm^3, which converges as the mesh is refined where the peak does not), "
+                "mm^3, which, unlike the peak, does not grow as the implant's mesh is "
+                "refined), "
                 + (
                     f"the {cool} construct is lower too: {a:.0f} against {b:.0f} MPa."
                     if cool == best
@@ -152,6 +159,16 @@ def verdict(results: Mapping[str, Any]) -> list[str]:
                 lost = [n for n in tried if n not in held]
                 sentence += f" The ranking changes in {', '.join(lost)}."
         sentences.append(sentence)
+    bones = results["study"].get("mesh", {}).get("mesh_size")
+    ranked_any = any(len(ranked) >= 2 for ranked in base.values())
+    if ranked_any and bones is not None and bones > COARSE_BONES_MM:
+        sentences.append(
+            f"The bones were meshed at {bones:g} mm, coarser than {COARSE_BONES_MM:g} mm: "
+            "there the implant's stresses follow the mesh more than the construct (at 5 mm "
+            "two meshings of one construct gave implant peaks of 63 and 151 MPa), so these "
+            "rankings do not yet say which construct is better; the load shares moved by "
+            "up to 2 points."
+        )
     healthy = [r for r in solved(results) if r["construct"] == HEALTHY]
     for run in healthy:
         checks = run["metrics"]["load_share_detail"]

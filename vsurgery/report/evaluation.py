@@ -56,8 +56,8 @@ SLAB_ELEMENTS = 0.75
 #: Bone elements whose centre lies this close to an implant node are next to it, mm.
 NEXT_TO_IMPLANT_MM = 1.0
 #: The hot spot of a plate or screw is its most stressed this much volume, mm^3
-#: (`hot_spot`): a fixed volume, so that its mean stress converges as the mesh is refined
-#: where the peak, at a bonded corner, does not.
+#: (`hot_spot`): a fixed volume, so that its mean stress converges as the implant's mesh
+#: is refined where the peak, at a bonded corner, does not.
 HOT_SPOT_MM3 = 1.0
 
 
