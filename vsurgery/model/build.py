@@ -45,6 +45,10 @@ from vsurgery.model.parts import MeshJob, mesh_parts
 #: The mesh sizes a model may be built at, mm: below, a wrist has millions of elements;
 #: above, a 2.6 mm cortex has no element through it.
 MESH_SIZE_RANGE = (0.5, 5.0)
+#: Bone within this distance of a screw's axis, mm, is meshed at
+#: `ModelSettings.bone_near_screws_mesh_size`: the screw's radius (1.2 mm) and a layer of
+#: elements around its hole.
+NEAR_SCREW_MM = 3.0
 #: Rounds of thinning two layers of a joint apart where their tops still meet.
 SEPARATION_ROUNDS = 3
 #: The step's stabilisation (`vsurgery.fe.model.Step`): bones that only cartilage contact
@@ -70,6 +74,10 @@ class ModelSettings:
     implant_mesh_size : the longest element edge of plates and screws, mm (a 2.4 mm screw
         and a 1.5 mm plate need a finer mesh than the bones to bend)
     envelope : how far the meshed surfaces may lie from the construct's, mm
+    bone_near_screws_mesh_size : the longest element edge of bone within `NEAR_SCREW_MM`
+        of a screw's axis, mm (None: `mesh_size` or the study's 1.8, whichever is finer):
+        at 5 mm, the bone's elements are twice a 2.4 mm screw's diameter, and two meshings
+        of one construct gave implant peaks of 63 and 151 MPa in the same screw
     cortex : the cortical shell's thickness, mm (the study: 2.6)
     cartilage_rows : rows of quadratic wedges through a cartilage layer's thickness (one:
         two rows of the coarse wrist's 0.35 to 0.8 mm layers on 5 mm faces are wedges 15
@@ -88,6 +96,7 @@ class ModelSettings:
     mesh_size: float = 1.8
     implant_mesh_size: float = 0.8
     envelope: float = 0.1
+    bone_near_screws_mesh_size: float | None = None
     cortex: float = 2.6
     cartilage_rows: int = 1
     springs_per_ligament: int = SPRINGS_PER_LIGAMENT
@@ -99,7 +108,9 @@ class ModelSettings:
 
     def __post_init__(self) -> None:
         lo, hi = MESH_SIZE_RANGE
-        for name in ("mesh_size", "implant_mesh_size"):
+        if self.bone_near_screws_mesh_size is None:
+            object.__setattr__(self, "bone_near_screws_mesh_size", min(self.mesh_size, 1.8))
+        for name in ("mesh_size", "implant_mesh_size", "bone_near_screws_mesh_size"):
             value = getattr(self, name)
             if (
                 isinstance(value, bool)
@@ -200,7 +211,16 @@ def build_model(
 
     builder = ModelBuilder(construct, settings.materials.materials)
     jobs, anchors = [], []
+    axes = np.array(
+        [(s.head, s.head + s.length * s.axis) for i in construct.implants for s in i.screws]
+    ).reshape(-1, 2, 3)
+    fine_edge = min(settings.bone_near_screws_mesh_size, settings.mesh_size)
     for bone, surface in construct.bones.items():
+        near = (
+            _segments_near(axes, surface, NEAR_SCREW_MM)
+            if fine_edge < settings.mesh_size
+            else axes[:0]
+        )
         jobs.append(
             MeshJob(
                 bone,
@@ -210,6 +230,9 @@ def build_model(
                 settings.envelope,
                 construct.original(bone),
                 settings.cortex,
+                near,
+                fine_edge,
+                NEAR_SCREW_MM,
             )
         )
         anchors.append(bone)
@@ -399,3 +422,11 @@ def _fitted(layer) -> dict:
         "share_fitted_to_the_joint_space": round(layer.thinned_fraction, 4),
         "bare_area_mm2": round(layer.trimmed_area, 2),
     }
+
+
+def _segments_near(segments: np.ndarray, surface, reach: float) -> np.ndarray:
+    """Return those of `segments` (k, 2, 3) mm whose box, grown by `reach` mm, meets the
+    box of `surface`: the screws whose neighbourhood may hold some of the bone."""
+    low, high = np.asarray(surface.bounds[0]) - reach, np.asarray(surface.bounds[1]) + reach
+    keep = (segments.min(axis=1) <= high).all(axis=1) & (segments.max(axis=1) >= low).all(axis=1)
+    return segments[keep]

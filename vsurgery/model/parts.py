@@ -16,7 +16,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from importlib import metadata
 from typing import Any
@@ -117,7 +117,13 @@ def _mesher_version() -> str:
 @dataclass(frozen=True, eq=False)
 class MeshJob:
     """One body to mesh: a bone (`kind` ``bone``, with its `original` surface and `cortex`
-    thickness: `mesh_bone`) or a plate or screw (`mesh_solid`)."""
+    thickness: `mesh_bone`) or a plate or screw (`mesh_solid`).
+
+    fine : (k, 2, 3) mm, segments (a screw's axis from head to tip) within `fine_reach` mm
+        of which the edges are `fine_edge` mm long instead of `max_edge` (`Sizing`): the
+        bone around a screw meshed as finely as the screw, so that the screw bonded to it
+        is not held by elements twice its diameter
+    """
 
     name: str
     kind: str
@@ -126,6 +132,9 @@ class MeshJob:
     envelope: float
     original: trimesh.Trimesh | None = None
     cortex: float = 0.0
+    fine: np.ndarray = field(default_factory=lambda: np.zeros((0, 2, 3)))
+    fine_edge: float = 0.0
+    fine_reach: float = 0.0
 
     def __reduce__(self):
         # To a worker process as plain arrays: a surface carries caches (its boolean solid,
@@ -136,7 +145,8 @@ class MeshJob:
         return (
             _job,
             (self.name, self.kind, arrays(self.surface), self.max_edge, self.envelope,
-             arrays(self.original), self.cortex),
+             arrays(self.original), self.cortex, np.asarray(self.fine), self.fine_edge,
+             self.fine_reach),
         )  # fmt: skip
 
     @property
@@ -146,7 +156,17 @@ class MeshJob:
         if self.original is not None:
             parts += [np.asarray(self.original.vertices), np.asarray(self.original.faces)]
         settings = f"{self.kind} {self.max_edge} {self.envelope} {self.cortex}"
+        if len(self.fine):
+            settings += f" fine {self.fine_edge} {self.fine_reach}"
+            parts.append(np.asarray(self.fine, dtype=np.float64))
         return content_key([MESHING_VERSION, _mesher_version(), settings, *parts])
+
+    @property
+    def sizing(self) -> Sizing | None:
+        """The edge length wanted at each point (None: `max_edge` everywhere)."""
+        if not len(self.fine):
+            return None
+        return Sizing(np.asarray(self.fine), self.fine_edge, self.fine_reach, self.max_edge)
 
     @property
     def cached(self) -> bool:
@@ -168,7 +188,9 @@ class MeshJob:
                     ) from None
                 if core.volume > 0.0:
                     inner = [core]
-        linear = tetrahedralize(self.surface, inner, self.max_edge, self.envelope, self.name)
+        linear = tetrahedralize(
+            self.surface, inner, self.max_edge, self.envelope, self.name, self.sizing
+        )
         return refine(linear, self.max_edge)
 
     def run(self) -> MeshedPart:
@@ -184,13 +206,45 @@ class MeshJob:
         return _part(self.name, self.kind, linear, regions)
 
 
-def _job(name, kind, surface, max_edge, envelope, original, cortex) -> MeshJob:
+def _job(
+    name, kind, surface, max_edge, envelope, original, cortex, fine, fine_edge, fine_reach
+) -> MeshJob:
     """Rebuild a `MeshJob` from `MeshJob.__reduce__`'s arrays."""
 
     def mesh(arrays):
         return None if arrays is None else trimesh.Trimesh(*arrays, process=False)
 
-    return MeshJob(name, kind, mesh(surface), max_edge, envelope, mesh(original), cortex)
+    return MeshJob(
+        name, kind, mesh(surface), max_edge, envelope, mesh(original), cortex, fine,
+        fine_edge, fine_reach,
+    )  # fmt: skip
+
+
+#: fTetWild's tetrahedra come out with their longest edge about this many times the size
+#: its sizing field asks (the median, on the radial construct's capitate, 5 mm elsewhere:
+#: 2.62, 1.72, 1.25 mm where 1.8, 1.2, 0.9 were asked): the field asks for that much less.
+SIZING_OVERSHOOT = 1.45
+
+
+@dataclass(frozen=True)
+class Sizing:
+    """The longest edge wanted at a point, mm: `fine_edge` within `reach` of any of the
+    `segments` (k, 2, 3) mm, `coarse_edge` elsewhere; fTetWild's sizing field, which it
+    samples on its own background mesh, is asked for `SIZING_OVERSHOOT` times less near
+    the segments (the coarse size is bounded by `refine` after meshing)."""
+
+    segments: np.ndarray
+    fine_edge: float
+    reach: float
+    coarse_edge: float
+
+    def __call__(self, point) -> float:
+        p = np.asarray(point, dtype=np.float64).ravel()
+        a, b = self.segments[:, 0], self.segments[:, 1]
+        ab = b - a
+        t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.einsum("ij,ij->i", ab, ab), 0, 1)
+        distance = np.linalg.norm(p - (a + t[:, None] * ab), axis=1).min()
+        return self.fine_edge / SIZING_OVERSHOOT if distance <= self.reach else self.coarse_edge
 
 
 def mesh_bone(

@@ -24,7 +24,7 @@ from __future__ import annotations
 import contextlib
 import os
 import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -76,13 +76,17 @@ def tetrahedralize(
     edge: float = 1.8,
     envelope: float = 0.1,
     name: str = "part",
+    sizing: Callable[[np.ndarray], float] | None = None,
 ) -> TetMesh:
     """Return fTetWild's tetrahedra of the solid `outer` (closed, outward, mm), labelled by
     the nested closed surfaces `inner` (each inside the one before).
 
     edge : mm, the target edge length; envelope : mm, how far the mesh's boundary may lie
     from the input surfaces (fTetWild's epsilon, which decides the element count more than
-    the target does: given in mm here, not as a share of the part's size).
+    the target does: given in mm here, not as a share of the part's size); sizing : the
+    target edge length at a point (3,), mm, where it is not `edge` everywhere (on the
+    radial construct's capitate at 5 mm, 1.2 mm within 3 mm of its screws gave edges of
+    1.5 mm there, 3.8 mm elsewhere, 5 714 tetrahedra for 2 078).
     """
     import wildmeshing
 
@@ -97,6 +101,8 @@ def tetrahedralize(
             [np.array(s.vertices, dtype=np.float64) for s in surfaces],
             [np.array(s.faces, dtype=np.int32) for s in surfaces],
         )
+        if sizing is not None:  # after the meshes: as measured
+            mesher.set_sizing_field_from_func(sizing)
         mesher.tetrahedralize()
         nodes, tets, _ = mesher.get_tet_mesh(all_mesh=True)
     nodes = np.asarray(nodes, dtype=np.float64)
