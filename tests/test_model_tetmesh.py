@@ -10,7 +10,7 @@ import trimesh
 from vsurgery.fe.model import ElementBlock
 from vsurgery.geometry.collision import signed_distance
 from vsurgery.model.cortex import cancellous_core
-from vsurgery.model.parts import mesh_bone, quadratic
+from vsurgery.model.parts import Sizing, mesh_bone, quadratic
 from vsurgery.model.quality import block_quality, min_dihedral_deg
 from vsurgery.model.tetmesh import TetMesh, boundary_faces, refine, tetrahedralize
 
@@ -123,3 +123,28 @@ def test_a_drilled_bone_keeps_its_cortex_where_it_was(tmp_path, monkeypatch):
     again = mesh_bone("lunate", drilled, bone, max_edge=2.5, envelope=0.15, cortex=2.6)
     assert np.array_equal(again.elements, part.elements)
     assert signed_distance(drilled, nodes).min() > -0.1
+
+
+def test_the_bone_around_a_screw_is_meshed_at_the_finer_size():
+    # A 30 mm cube meshed at 5 mm, with a 2.4 mm screw's axis across it: no edge within
+    # 3 mm of the axis is longer than 1.8 mm, none elsewhere longer than 5 mm, and the
+    # cube's volume is kept (fTetWild is asked for the fine size there, and the edges it
+    # leaves longer are bisected).
+    cube = trimesh.creation.box(extents=[30.0, 30.0, 30.0])
+    axis = np.array([[[-8.0, 0.0, 0.0], [8.0, 0.0, 0.0]]])
+    sizing = Sizing(axis, 1.8, 3.0, 5.0)
+    plain = refine(tetrahedralize(cube, edge=5.0, envelope=0.4), 5.0)
+    fine = refine(tetrahedralize(cube, edge=5.0, envelope=0.4, sizing=sizing), sizing.limit)
+    for mesh in (plain, fine):
+        assert mesh.volumes.sum() == pytest.approx(27000.0, rel=0.005)  # corners rounded
+        assert (mesh.volumes > 0).all()
+    edges, _ = fine.edges()
+    ends = fine.nodes[edges]
+    length = np.linalg.norm(ends[:, 0] - ends[:, 1], axis=1)
+    near = sizing.near(ends.mean(axis=1))
+    assert near.sum() > 100
+    assert length[near].max() <= 1.8 + 1e-9
+    assert length.max() <= 5.0 + 1e-9
+    # most of the refinement is near the axis: the cube away from it is as coarse as before
+    assert np.median(length[~near]) > 2.5
+    assert len(fine.tets) > len(plain.tets)

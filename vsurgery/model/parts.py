@@ -157,7 +157,7 @@ class MeshJob:
             parts += [np.asarray(self.original.vertices), np.asarray(self.original.faces)]
         settings = f"{self.kind} {self.max_edge} {self.envelope} {self.cortex}"
         if len(self.fine):
-            settings += f" fine {self.fine_edge} {self.fine_reach}"
+            settings += f" fine {self.fine_edge} {self.fine_reach} bounded"
             parts.append(np.asarray(self.fine, dtype=np.float64))
         return content_key([MESHING_VERSION, _mesher_version(), settings, *parts])
 
@@ -188,10 +188,11 @@ class MeshJob:
                     ) from None
                 if core.volume > 0.0:
                     inner = [core]
+        sizing = self.sizing
         linear = tetrahedralize(
-            self.surface, inner, self.max_edge, self.envelope, self.name, self.sizing
+            self.surface, inner, self.max_edge, self.envelope, self.name, sizing
         )
-        return refine(linear, self.max_edge)
+        return refine(linear, self.max_edge if sizing is None else sizing.limit)
 
     def run(self) -> MeshedPart:
         """Return the meshed part, from the cache or meshed now (and cached)."""
@@ -231,7 +232,7 @@ class Sizing:
     """The longest edge wanted at a point, mm: `fine_edge` within `reach` of any of the
     `segments` (k, 2, 3) mm, `coarse_edge` elsewhere; fTetWild's sizing field, which it
     samples on its own background mesh, is asked for `SIZING_OVERSHOOT` times less near
-    the segments (the coarse size is bounded by `refine` after meshing)."""
+    the segments, and `refine` then bisects every edge longer than `limit`."""
 
     segments: np.ndarray
     fine_edge: float
@@ -239,12 +240,22 @@ class Sizing:
     coarse_edge: float
 
     def __call__(self, point) -> float:
-        p = np.asarray(point, dtype=np.float64).ravel()
-        a, b = self.segments[:, 0], self.segments[:, 1]
+        """What fTetWild is asked for at `point` (3,), mm."""
+        near = self.near(np.asarray(point, dtype=np.float64).reshape(1, 3))[0]
+        return self.fine_edge / SIZING_OVERSHOOT if near else self.coarse_edge
+
+    def limit(self, points: np.ndarray) -> np.ndarray:
+        """The longest edge allowed at `points` (k, 3), mm (k,): what `refine` bounds."""
+        return np.where(self.near(points), self.fine_edge, self.coarse_edge)
+
+    def near(self, points: np.ndarray) -> np.ndarray:
+        """Whether each of `points` (k, 3) lies within `reach` of a segment, (k,) bool."""
+        a, b = self.segments[:, 0], self.segments[:, 1]  # (s, 3)
         ab = b - a
-        t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.einsum("ij,ij->i", ab, ab), 0, 1)
-        distance = np.linalg.norm(p - (a + t[:, None] * ab), axis=1).min()
-        return self.fine_edge / SIZING_OVERSHOOT if distance <= self.reach else self.coarse_edge
+        ap = points[:, None, :] - a[None]  # (k, s, 3)
+        t = np.clip(np.einsum("ksj,sj->ks", ap, ab) / np.einsum("sj,sj->s", ab, ab), 0.0, 1.0)
+        offset = ap - t[..., None] * ab[None]
+        return (np.einsum("ksj,ksj->ks", offset, offset) <= self.reach**2).any(axis=1)
 
 
 def mesh_bone(

@@ -139,8 +139,9 @@ def _silenced() -> Iterator[None]:
         os.close(saved)
 
 
-def refine(mesh: TetMesh, max_edge: float) -> TetMesh:
-    """Return `mesh` with every edge longer than `max_edge` (mm) bisected.
+def refine(mesh: TetMesh, max_edge: float | Callable[[np.ndarray], np.ndarray]) -> TetMesh:
+    """Return `mesh` with every edge longer than `max_edge` (mm; or a function of the
+    edges' midpoints (k, 3) mm giving each its longest length (k,), mm) bisected.
 
     Each round bisects a set of long edges of which no two share a tetrahedron (each the
     longest long edge of all its tetrahedra, ties broken by index), splitting every
@@ -153,7 +154,10 @@ def refine(mesh: TetMesh, max_edge: float) -> TetMesh:
         current = TetMesh(nodes, tets, region)
         edges, tet_edges = current.edges()
         length = np.linalg.norm(nodes[edges[:, 0]] - nodes[edges[:, 1]], axis=1)
-        long = length > max_edge
+        if callable(max_edge):
+            long = length > max_edge(0.5 * (nodes[edges[:, 0]] + nodes[edges[:, 1]]))
+        else:
+            long = length > max_edge
         if not long.any():
             return current
         # Priority: longer first; a unique rank breaks ties.
