@@ -211,7 +211,9 @@ def test_each_radial_screw_is_read_where_it_leaves_the_plate_and_crosses_bones(
 ):
     # The radial plate's screws each hold two fused bones: the per-screw table reads each
     # where it leaves the plate and where it crosses from the first bone into the second.
-    # Under a uniform 10 MPa tension along x each reads 10 (a . x)^2 axially, no bending.
+    # Under a uniform 10 MPa tension along x each reads 10 (a . x)^2 axially, no bending;
+    # the reading takes the screw's axis from its meshed nodes, which fTetWild's mesh
+    # tilts by a fraction of a degree from run to run (6.31 against 6.26 MPa in one).
     built = coarse_model(fca_constructs["radial"], "max-grip")
     model = built.model
     n = model.n_nodes
@@ -234,7 +236,9 @@ def test_each_radial_screw_is_read_where_it_leaves_the_plate_and_crosses_bones(
             f"{first}-{second}",
         ], row["screw"]
         for section in row["sections"]:
-            assert section["axial_MPa"] == pytest.approx(10.0 * screw.axis[0] ** 2, abs=0.05)
+            assert section["axial_MPa"] == pytest.approx(
+                10.0 * screw.axis[0] ** 2, rel=0.02, abs=0.05
+            )
             assert section["bending_MPa"] < 0.05
         assert 0 < row["sections"][0]["at_mm"] < row["sections"][1]["at_mm"] < screw.length
 
