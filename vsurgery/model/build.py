@@ -425,8 +425,12 @@ def _fitted(layer) -> dict:
 
 
 def _segments_near(segments: np.ndarray, surface, reach: float) -> np.ndarray:
-    """Return those of `segments` (k, 2, 3) mm whose box, grown by `reach` mm, meets the
-    box of `surface`: the screws whose neighbourhood may hold some of the bone."""
-    low, high = np.asarray(surface.bounds[0]) - reach, np.asarray(surface.bounds[1]) + reach
-    keep = (segments.min(axis=1) <= high).all(axis=1) & (segments.max(axis=1) >= low).all(axis=1)
-    return segments[keep]
+    """Return those of `segments` (k, 2, 3) mm that pass within `reach` mm of a vertex of
+    `surface` (mm): the screws whose neighbourhood holds some of the bone. A bone no screw
+    comes near keeps the cache key it has without any."""
+    points = np.asarray(surface.vertices)
+    a, ab = segments[:, 0], segments[:, 1] - segments[:, 0]  # (k, 3)
+    ap = points[:, None, :] - a[None]  # (n, k, 3)
+    t = np.clip(np.einsum("nkj,kj->nk", ap, ab) / np.einsum("kj,kj->k", ab, ab), 0.0, 1.0)
+    offset = ap - t[..., None] * ab[None]
+    return segments[(np.einsum("nkj,nkj->nk", offset, offset) <= reach**2).any(axis=0)]
