@@ -163,9 +163,9 @@ def _shafts_in_bone(construct, implant) -> list[tuple[float, float]]:
 
 def _accepted(construct) -> None:
     """Assert what a surgeon accepts (issue 16): every screw has 6 mm of its shaft below
-    the plate in bone and 60 % of it and its hole drilled, the implants clear the radius to 40 deg of
-    extension, no two cartilage layers meet, every ligament's line of action stays out of
-    bone, and the check table has nothing to accept: no warning, no failure."""
+    the plate in bone and 60 % of it, and its hole drilled; the implants clear the radius
+    to 40 deg of extension, no two cartilage layers meet, every ligament's line of action
+    stays out of bone, and the check table has nothing to accept: no warning, no failure."""
     from vsurgery.geometry.collision import Collider, intersects
     from vsurgery.surgery.state.cartilage import overlap_fractions
 

@@ -23,7 +23,7 @@ from vsurgery.fe.model import (
 )
 from vsurgery.model.parts import quadratic
 from vsurgery.model.tetmesh import tetrahedralize
-from vsurgery.report.evaluation import HOT_SPOT_MM3, ZONE_SHARE, hot_spot, high_stress_zone
+from vsurgery.report.evaluation import HOT_SPOT_MM3, ZONE_SHARE, high_stress_zone, hot_spot
 from vsurgery.report.sections import section_stress
 from vsurgery.solvers.embedded.solver import solve
 
@@ -115,7 +115,7 @@ def beam_hot_spot(volume: float) -> float:
     inside = np.add.outer(x**2, x**2) <= RADIUS**2
     stress = PULL / area + SHEAR * (LENGTH - z[:, None]) * across[inside][None, :] / inertia
     cell = (x[1] - x[0]) ** 2 * (z[1] - z[0])
-    hottest = np.sort(np.abs(stress).ravel())[::-1][: int(round(volume / cell))]
+    hottest = np.sort(np.abs(stress).ravel())[::-1][: round(volume / cell)]
     return float(hottest.mean())
 
 
