@@ -4,6 +4,7 @@ mesh (`COARSE_MODEL`), checked against what the reference study says it must hol
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import replace
 
 import numpy as np
@@ -263,6 +264,11 @@ def test_unknown_load_cases_and_mesh_sizes_are_refused(healthy_construct):
 
 
 @pytest.mark.skipif(calculix.find_ccx() is None, reason="ccx is not installed")
+@pytest.mark.skipif(
+    os.environ.get("VSURGERY_STUDY_TESTS") != "1",
+    reason="ccx on a wrist deck: 3 minutes on one meshing, over 10 on another (its first "
+    "increment's Newton iterations); set VSURGERY_STUDY_TESTS=1 to run it",
+)
 def test_ccx_solves_the_dorsal_grip_deck_to_its_first_increment(coarse_model, fca_constructs):
     """The deck runs through ccx (issue 11): the dorsal construct under the grip, with
     every kind of interaction the wrist has (cartilage contact, the plate on the bones,

@@ -75,9 +75,11 @@ class ModelSettings:
         and a 1.5 mm plate need a finer mesh than the bones to bend)
     envelope : how far the meshed surfaces may lie from the construct's, mm
     bone_near_screws_mesh_size : the longest element edge of bone within `NEAR_SCREW_MM`
-        of a screw's axis, mm (None: `mesh_size` or the study's 1.8, whichever is finer):
-        at 5 mm, the bone's elements are twice a 2.4 mm screw's diameter, and two meshings
-        of one construct gave implant peaks of 63 and 151 MPa in the same screw
+        of a screw's axis, mm (None: `mesh_size`, no refinement): at 5 mm, the bone's
+        elements are twice a 2.4 mm screw's diameter, and two meshings of one construct
+        gave implant peaks of 63 and 151 MPa in the same screw. Opt-in: at 1.8 mm the
+        bisection that bounds the edges did not finish in 64 rounds on one meshing of the
+        radial construct's capitate
     cortex : the cortical shell's thickness, mm (the study: 2.6)
     cartilage_rows : rows of quadratic wedges through a cartilage layer's thickness (one:
         two rows of the coarse wrist's 0.35 to 0.8 mm layers on 5 mm faces are wedges 15
@@ -109,7 +111,7 @@ class ModelSettings:
     def __post_init__(self) -> None:
         lo, hi = MESH_SIZE_RANGE
         if self.bone_near_screws_mesh_size is None:
-            object.__setattr__(self, "bone_near_screws_mesh_size", min(self.mesh_size, 1.8))
+            object.__setattr__(self, "bone_near_screws_mesh_size", self.mesh_size)
         for name in ("mesh_size", "implant_mesh_size", "bone_near_screws_mesh_size"):
             value = getattr(self, name)
             if (
