@@ -40,7 +40,7 @@ from vsurgery.model.implants import BOND_MM, ImplantSettings, model_implant, scr
 from vsurgery.model.joints import CONTACT, TIE, JointContactSettings, model_joint, treatments
 from vsurgery.model.ligaments import SPRINGS_PER_LIGAMENT, add_ligament
 from vsurgery.model.materials import CARTILAGE_E, MaterialLibrary
-from vsurgery.model.parts import MeshJob, mesh_parts
+from vsurgery.model.parts import MeshJob, mesh_parts, segment_distances
 
 #: The mesh sizes a model may be built at, mm: below, a wrist has millions of elements;
 #: above, a 2.6 mm cortex has no element through it.
@@ -430,9 +430,5 @@ def _segments_near(segments: np.ndarray, surface, reach: float) -> np.ndarray:
     """Return those of `segments` (k, 2, 3) mm that pass within `reach` mm of a vertex of
     `surface` (mm): the screws whose neighbourhood holds some of the bone. A bone no screw
     comes near keeps the cache key it has without any."""
-    points = np.asarray(surface.vertices)
-    a, ab = segments[:, 0], segments[:, 1] - segments[:, 0]  # (k, 3)
-    ap = points[:, None, :] - a[None]  # (n, k, 3)
-    t = np.clip(np.einsum("nkj,kj->nk", ap, ab) / np.einsum("kj,kj->k", ab, ab), 0.0, 1.0)
-    offset = ap - t[..., None] * ab[None]
-    return segments[(np.einsum("nkj,nkj->nk", offset, offset) <= reach**2).any(axis=0)]
+    distances = segment_distances(np.asarray(surface.vertices), segments)
+    return segments[(distances <= reach).any(axis=0)]

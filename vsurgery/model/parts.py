@@ -250,12 +250,16 @@ class Sizing:
 
     def near(self, points: np.ndarray) -> np.ndarray:
         """Whether each of `points` (k, 3) lies within `reach` of a segment, (k,) bool."""
-        a, b = self.segments[:, 0], self.segments[:, 1]  # (s, 3)
-        ab = b - a
-        ap = points[:, None, :] - a[None]  # (k, s, 3)
-        t = np.clip(np.einsum("ksj,sj->ks", ap, ab) / np.einsum("sj,sj->s", ab, ab), 0.0, 1.0)
-        offset = ap - t[..., None] * ab[None]
-        return (np.einsum("ksj,ksj->ks", offset, offset) <= self.reach**2).any(axis=1)
+        return (segment_distances(points, self.segments) <= self.reach).any(axis=1)
+
+
+def segment_distances(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
+    """Return the distance of each of `points` (n, 3) mm to each of `segments` (k, 2, 3)
+    mm, (n, k) mm."""
+    a, ab = segments[:, 0], segments[:, 1] - segments[:, 0]  # (k, 3)
+    ap = points[:, None, :] - a[None]  # (n, k, 3)
+    t = np.clip(np.einsum("nkj,kj->nk", ap, ab) / np.einsum("kj,kj->k", ab, ab), 0.0, 1.0)
+    return np.linalg.norm(ap - t[..., None] * ab[None], axis=2)
 
 
 def mesh_bone(

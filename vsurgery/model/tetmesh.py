@@ -85,8 +85,9 @@ def tetrahedralize(
     from the input surfaces (fTetWild's epsilon, which decides the element count more than
     the target does: given in mm here, not as a share of the part's size); sizing : the
     target edge length at a point (3,), mm, where it is not `edge` everywhere (on the
-    radial construct's capitate at 5 mm, 1.2 mm within 3 mm of its screws gave edges of
-    1.5 mm there, 3.8 mm elsewhere, 5 714 tetrahedra for 2 078).
+    radial construct's capitate at 5 mm, 1.2 mm asked within 3 mm of its screws gave
+    tetrahedra whose longest edge is 1.72 mm there and 3.73 mm elsewhere (medians), 1 786
+    of them for 676).
     """
     import wildmeshing
 
