@@ -140,6 +140,13 @@ def _silenced() -> Iterator[None]:
         os.close(saved)
 
 
+#: The most rounds of bisection `refine` runs. Rounds grow with the ratio of the edges to
+#: their bound and with how many long edges crowd one place (each round bisects no two of
+#: the same tetrahedron): a 30 mm cube meshed at 5 mm took 27, 32 and 40 rounds to 1.8, 1.2
+#: and 0.9 mm within 3 mm of a line, and the radial construct's capitate more than 64.
+MAX_REFINEMENT_ROUNDS = 1000
+
+
 def refine(mesh: TetMesh, max_edge: float | Callable[[np.ndarray], np.ndarray]) -> TetMesh:
     """Return `mesh` with every edge longer than `max_edge` (mm; or a function of the
     edges' midpoints (k, 3) mm giving each its longest length (k,), mm) bisected.
@@ -148,10 +155,11 @@ def refine(mesh: TetMesh, max_edge: float | Callable[[np.ndarray], np.ndarray]) 
     longest long edge of all its tetrahedra, ties broken by index), splitting every
     tetrahedron around it in two through the edge's midpoint: the mesh stays conforming and
     the regions carry over. Boundary midpoints lie on the straight boundary edges, so the
-    surface stays within the meshing envelope.
+    surface stays within the meshing envelope. Each round bisects at least the longest edge
+    still too long; `MAX_REFINEMENT_ROUNDS` bounds the rounds.
     """
     nodes, tets, region = mesh.nodes, mesh.tets, mesh.region
-    for _ in range(64):
+    for _ in range(MAX_REFINEMENT_ROUNDS):
         current = TetMesh(nodes, tets, region)
         edges, tet_edges = current.edges()
         length = np.linalg.norm(nodes[edges[:, 0]] - nodes[edges[:, 1]], axis=1)
@@ -186,7 +194,8 @@ def refine(mesh: TetMesh, max_edge: float | Callable[[np.ndarray], np.ndarray]) 
         second[rows, a_local] = middle
         tets = np.vstack([tets[~cut], first, second])
         region = np.concatenate([region[~cut], region[cut], region[cut]])
-    raise ModelError(f"refinement to {max_edge} mm did not finish in 64 rounds")
+    bound = "the sizing field's bounds" if callable(max_edge) else f"{max_edge} mm"
+    raise ModelError(f"refinement to {bound} did not finish in {MAX_REFINEMENT_ROUNDS} rounds")
 
 
 def boundary_faces(tets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
