@@ -329,4 +329,7 @@ def test_the_cli_refuses_bad_input_and_writes_nothing(tmp_path, capsys):
         == 2
     )
     assert "mesh size 9.0 mm is outside" in capsys.readouterr().err
+    args = ["model", "wrist", "--load-case", "push-up", "--out", str(out)]
+    assert main([*args, "--bone-near-screws-mesh-size", "0.1"]) == 2
+    assert "bone near screws mesh size 0.1 mm is outside" in capsys.readouterr().err
     assert not out.exists()

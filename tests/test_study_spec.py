@@ -39,6 +39,29 @@ def test_the_shipped_fca_study(installed_registry):
     assert study.settings_values(full=True)["mesh_size"] == 1.8
 
 
+def test_the_mesh_table_refines_the_bone_near_the_screws(tmp_path):
+    from vsurgery.model.build import ModelSettings
+
+    path = write(
+        tmp_path,
+        """\
+        name = "s"
+        anatomy = "wrist"
+        constructs = ["healthy"]
+        load_cases = ["push-up"]
+
+        [mesh]
+        bone_near_screws_mesh_size = 1.8
+        """,
+    )
+    settings = ModelSettings(**Study.from_toml(path).settings_values())
+    assert (settings.mesh_size, settings.bone_near_screws_mesh_size) == (5.0, 1.8)
+    # without the key the bone near the screws is meshed as the rest of the bone
+    path.write_text(path.read_text().replace("bone_near_screws_mesh_size = 1.8", ""))
+    settings = ModelSettings(**Study.from_toml(path).settings_values())
+    assert settings.bone_near_screws_mesh_size == 5.0
+
+
 def test_a_wrong_type_names_the_file_and_line(tmp_path):
     path = write(
         tmp_path,

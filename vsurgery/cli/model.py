@@ -54,6 +54,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="the longest element edge of plates and screws, mm (default 0.8, or H if smaller)",
     )
     parser.add_argument(
+        "--bone-near-screws-mesh-size",
+        type=float,
+        default=None,
+        metavar="H",
+        help="the longest element edge of bone within 3 mm of a screw's axis, mm (default: "
+        "the bones' own, H)",
+    )
+    parser.add_argument(
         "--envelope",
         type=float,
         default=0.1,
@@ -155,6 +163,7 @@ def run(args: argparse.Namespace) -> int:
     settings = ModelSettings(
         mesh_size=args.mesh_size,
         implant_mesh_size=implant,
+        bone_near_screws_mesh_size=args.bone_near_screws_mesh_size,
         envelope=args.envelope,
         materials=MaterialLibrary.study(args.cartilage_material),
     )

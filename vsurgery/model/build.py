@@ -77,9 +77,9 @@ class ModelSettings:
     bone_near_screws_mesh_size : the longest element edge of bone within `NEAR_SCREW_MM`
         of a screw's axis, mm (None: `mesh_size`, no refinement): at 5 mm, the bone's
         elements are twice a 2.4 mm screw's diameter, and two meshings of one construct
-        gave implant peaks of 63 and 151 MPa in the same screw. Opt-in: at 1.8 mm the
-        bisection that bounds the edges did not finish in 64 rounds on one meshing of the
-        radial construct's capitate
+        gave implant peaks of 63 and 151 MPa in the same screw. Opt-in (the study's
+        ``[mesh]`` key, ``vsurgery model --bone-near-screws-mesh-size``): of two refined
+        meshings of the radial construct one did not solve (docs/evaluation.md)
     cortex : the cortical shell's thickness, mm (the study: 2.6)
     cartilage_rows : rows of quadratic wedges through a cartilage layer's thickness (one:
         two rows of the coarse wrist's 0.35 to 0.8 mm layers on 5 mm faces are wedges 15

@@ -329,7 +329,7 @@ def study_schema() -> Parameter:
     )
     mesh = tuple(
         Parameter(name=key, type=float, unit="mm", minimum=0.01, maximum=10.0)
-        for key in RESOLUTIONS["full"]
+        for key in (*RESOLUTIONS["full"], "bone_near_screws_mesh_size")
     )
     return Parameter(
         name="study",
