@@ -264,21 +264,19 @@ def test_unknown_load_cases_and_mesh_sizes_are_refused(healthy_construct):
 
 
 @pytest.mark.skipif(calculix.find_ccx() is None, reason="ccx is not installed")
-@pytest.mark.skipif(
-    os.environ.get("VSURGERY_STUDY_TESTS") != "1",
-    reason="ccx on a wrist deck: 3 minutes on one meshing, over 10 on another (its first "
-    "increment's Newton iterations); set VSURGERY_STUDY_TESTS=1 to run it",
-)
-def test_ccx_solves_the_dorsal_grip_deck_to_its_first_increment(coarse_model, fca_constructs):
+def test_ccx_solves_the_dorsal_grip_deck_to_its_first_increment(
+    coarse_model, fca_constructs, monkeypatch
+):
     """The deck runs through ccx (issue 11): the dorsal construct under the grip, with
     every kind of interaction the wrist has (cartilage contact, the plate on the bones,
     tension-only and compression-only springs, rigid connectors, ties, the metacarpals'
     *TRANSFORM), solved to a tenth of the grip, the first increment of the whole step
-    (about 3 minutes, the suite's longest test; the whole grip: docs/evaluation.md).
-    ccx's reactions balance the load, and the radius and ulna carry most of its axial
-    part, the radius more: the rest is carried across the metacarpals' own axes, which
-    lean off the forearm's, by the boundary conditions that let each slide only along its
-    own (measured: 85%)."""
+    (on two threads 1.5 to 5 minutes, 7 to 34 Newton iterations over five meshings: the
+    suite's longest test; the whole grip: docs/evaluation.md). ccx's reactions balance
+    the load, and the radius and ulna carry most of its axial part, the radius more: the
+    rest is carried across the metacarpals' own axes, which lean off the forearm's, by the
+    boundary conditions that let each slide only along its own (measured: 85%)."""
+    monkeypatch.setenv("OMP_NUM_THREADS", str(min(2, os.cpu_count() or 1)))
     built = coarse_model(fca_constructs["dorsal"], "max-grip")
     [step] = built.model.steps
     tenth = replace(
