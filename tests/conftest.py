@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
 import tempfile
 import textwrap
 from collections.abc import Callable
@@ -14,11 +16,14 @@ import pytest
 from vsurgery.plugins.manager import PluginManager, get_plugin_manager
 from vsurgery.plugins.registry import Registry
 
-# A cache of this session only: the tests compute what they check, and leave no files.
-# VSURGERY_TEST_CACHE_DIR keeps one between sessions while developing (meshes take minutes).
-os.environ["VSURGERY_CACHE_DIR"] = os.environ.get("VSURGERY_TEST_CACHE_DIR") or tempfile.mkdtemp(
-    prefix="vsurgery-test-cache-"
-)
+# A cache of this session only: the tests compute what they check, and leave no files (it
+# is removed when the session ends). VSURGERY_TEST_CACHE_DIR keeps one between sessions
+# while developing (meshes take minutes).
+if os.environ.get("VSURGERY_TEST_CACHE_DIR"):
+    os.environ["VSURGERY_CACHE_DIR"] = os.environ["VSURGERY_TEST_CACHE_DIR"]
+else:
+    os.environ["VSURGERY_CACHE_DIR"] = tempfile.mkdtemp(prefix="vsurgery-test-cache-")
+    atexit.register(shutil.rmtree, os.environ["VSURGERY_CACHE_DIR"], ignore_errors=True)
 
 
 @pytest.fixture
