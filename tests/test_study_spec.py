@@ -42,23 +42,12 @@ def test_the_shipped_fca_study(installed_registry):
 def test_the_mesh_table_refines_the_bone_near_the_screws(tmp_path):
     from vsurgery.model.build import ModelSettings
 
-    path = write(
-        tmp_path,
-        """\
-        name = "s"
-        anatomy = "wrist"
-        constructs = ["healthy"]
-        load_cases = ["push-up"]
-
-        [mesh]
-        bone_near_screws_mesh_size = 1.8
-        """,
-    )
+    least = 'name = "s"\nanatomy = "wrist"\nconstructs = ["healthy"]\nload_cases = ["push-up"]\n'
+    path = write(tmp_path, least + "[mesh]\nbone_near_screws_mesh_size = 1.8\n")
     settings = ModelSettings(**Study.from_toml(path).settings_values())
     assert (settings.mesh_size, settings.bone_near_screws_mesh_size) == (5.0, 1.8)
     # without the key the bone near the screws is meshed as the rest of the bone
-    path.write_text(path.read_text().replace("bone_near_screws_mesh_size = 1.8", ""))
-    settings = ModelSettings(**Study.from_toml(path).settings_values())
+    settings = ModelSettings(**Study.from_toml(write(tmp_path, least)).settings_values())
     assert settings.bone_near_screws_mesh_size == 5.0
 
 
