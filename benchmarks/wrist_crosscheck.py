@@ -6,8 +6,11 @@ the default coarse resolution.
 
     .venv/bin/python benchmarks/wrist_crosscheck.py --out DIR [--only dorsal:max-grip]
         [--mesh-size 5] [--implant-mesh-size 1.8] [--table docs/calculix-crosscheck.md]
+        [--parameter mc1_force=11.28 ...]
 
-A solve already in DIR (its evaluation.json written) is read, not run again.
+A solve already in DIR (its evaluation.json written) is read, not run again. The load
+case's parameters (`--parameter`, as `vsurgery model` takes them) go to both solves: a
+tenth of the grip's forces is a model that ccx solves where the whole grip it does not.
 Targets (issue 12): reactions within 2 %, joint forces within 5 %, implant peaks within
 10 %.
 """
@@ -38,6 +41,9 @@ def main() -> None:
     parser.add_argument("--implant-mesh-size", type=float, default=1.8)
     parser.add_argument("--envelope", type=float, default=0.4)
     parser.add_argument("--table", type=Path, help="the Markdown file to write")
+    parser.add_argument(
+        "--parameter", action="append", default=[], help="KEY=VALUE of the load case"
+    )
     args = parser.parse_args()
 
     from vsurgery.report.crosscheck import compare, markdown, read_solve
@@ -60,6 +66,8 @@ def main() -> None:
                 "--implant-mesh-size", str(args.implant_mesh_size),
                 "--envelope", str(args.envelope), "--solve", solver,
             ]  # fmt: skip
+            for parameter in args.parameter:
+                command += ["--parameter", parameter]
             start = time.perf_counter()
             done = subprocess.run(command, capture_output=True, text=True)
             seconds = time.perf_counter() - start
