@@ -15,6 +15,9 @@ from vsurgery.errors import InputError, UnknownNameError
 from vsurgery.study.runner import Constructs, expand, run_key
 from vsurgery.study.spec import Study, study_of
 
+#: A study of one run: the healthy wrist under the push-up.
+LEAST_STUDY = 'name = "s"\nanatomy = "wrist"\nconstructs = ["healthy"]\nload_cases = ["push-up"]\n'
+
 
 def write(tmp_path, text: str):
     path = tmp_path / "study.toml"
@@ -42,12 +45,11 @@ def test_the_shipped_fca_study(installed_registry):
 def test_the_mesh_table_refines_the_bone_near_the_screws(tmp_path):
     from vsurgery.model.build import ModelSettings
 
-    least = 'name = "s"\nanatomy = "wrist"\nconstructs = ["healthy"]\nload_cases = ["push-up"]\n'
-    path = write(tmp_path, least + "[mesh]\nbone_near_screws_mesh_size = 1.8\n")
+    path = write(tmp_path, LEAST_STUDY + "[mesh]\nbone_near_screws_mesh_size = 1.8\n")
     settings = ModelSettings(**Study.from_toml(path).settings_values())
     assert (settings.mesh_size, settings.bone_near_screws_mesh_size) == (5.0, 1.8)
     # without the key the bone near the screws is meshed as the rest of the bone
-    settings = ModelSettings(**Study.from_toml(write(tmp_path, least)).settings_values())
+    settings = ModelSettings(**Study.from_toml(write(tmp_path, LEAST_STUDY)).settings_values())
     assert settings.bone_near_screws_mesh_size == 5.0
 
 
@@ -78,6 +80,22 @@ def test_an_unknown_key_and_a_missing_one_are_refused(tmp_path):
     with pytest.raises(InputError) as error:
         Study.from_toml(path)
     assert "mesh_sise" in str(error.value) and "load_cases" in str(error.value)
+
+
+def test_a_plugin_whose_code_changed_gives_its_runs_new_keys(tmp_path, make_distribution):
+    # The version alone says nothing of an edited checkout: the run key hashes the code.
+    from vsurgery.plugins.manager import get_plugin_manager
+    from vsurgery.plugins.registry import Registry
+
+    info = make_distribution("acme-loads", "1.0", {"acme": "acme_loads"}, {"acme_loads": ""})
+    study = Study.from_toml(write(tmp_path, LEAST_STUDY))
+    [run] = expand(study)
+    registry = Registry(get_plugin_manager(autoload=True))
+    key, inputs = run_key(study, run, registry, False)
+    assert inputs["plugins"]["acme-loads"] == "1.0"
+    assert run_key(study, run, registry, False)[0] == key  # the same code, the same key
+    (info.parent / "acme_loads.py").write_text("# a fix, the version unchanged\n")
+    assert run_key(study, run, registry, False)[0] != key
 
 
 def test_names_no_plugin_provides_are_refused_before_any_work(tmp_path, installed_registry):

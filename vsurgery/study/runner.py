@@ -2,7 +2,7 @@
 
 Each run's inputs (the anatomy, the plan file's bytes, the load case and its parameters,
 the mesh settings and materials, the solver, the artefact filter, vsurgery's and every
-plugin's version) hash to its key. A finished run is kept in the cache
+plugin's version, code and data) hash to its key. A finished run is kept in the cache
 (``$VSURGERY_CACHE_DIR/study-runs/KEY/``), moved there in one rename from a folder it was
 written in: a study interrupted (Ctrl-C, kill -9) keeps the runs it finished and none half
 written, and the next start runs only the rest; an unchanged re-run computes nothing. A run
@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import inspect
 import json
 import os
 import shutil
@@ -115,6 +116,28 @@ class Constructs:
         return None
 
 
+def source_sha256(registry) -> str:
+    """Return the sha256 of the code and data that compute a run: the files of vsurgery's
+    package and of the top-level package (or module file) of every plugin `registry` has
+    (the shipped wrist's data among them; compiled bytecode left out), so that a run
+    computed by other code under the same versions (an edited checkout) is not taken from
+    the cache."""
+    roots = {Path(__file__).parents[1]}
+    for _, plugin in registry.manager.list_name_plugin():
+        module = inspect.getmodule(plugin) or inspect.getmodule(type(plugin))
+        top = sys.modules.get(module.__name__.split(".")[0]) if module else None
+        if top is not None and getattr(top, "__file__", None):
+            path = Path(top.__file__)
+            roots.add(path.parent if path.name == "__init__.py" else path)
+    digest = hashlib.sha256()
+    for root in sorted(roots, key=lambda r: r.name):
+        files = [root] if root.is_file() else root.rglob("*")
+        for file in sorted(f for f in files if f.is_file() and "__pycache__" not in f.parts):
+            digest.update(f"{file.relative_to(root.parent)}\n".encode())
+            digest.update(hashlib.sha256(file.read_bytes()).digest())
+    return digest.hexdigest()
+
+
 def run_key(study: Study, spec: RunSpec, registry, full: bool) -> tuple[str, dict[str, Any]]:
     """Return (key, inputs): the hash of everything the run's numbers depend on, and those
     inputs as data (results.json's ``inputs``)."""
@@ -122,6 +145,7 @@ def run_key(study: Study, spec: RunSpec, registry, full: bool) -> tuple[str, dic
     inputs = {
         "vsurgery": __version__,
         "plugins": registry.versions(),
+        "source_sha256": source_sha256(registry),
         "anatomy": study.anatomy,
         "plan_sha256": None if plan is None else hashlib.sha256(plan.read_bytes()).hexdigest(),
         # only for a variant, so that the key of a plain plan's run stays as it was
