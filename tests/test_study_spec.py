@@ -42,7 +42,7 @@ def test_the_shipped_fca_study(installed_registry):
     assert study.settings_values(full=True)["mesh_size"] == 1.8
 
 
-def test_the_mesh_table_refines_the_bone_near_the_screws(tmp_path):
+def test_the_mesh_table_sets_the_bone_size_near_the_screws(tmp_path):
     from vsurgery.model.build import ModelSettings
 
     path = write(tmp_path, LEAST_STUDY + "[mesh]\nbone_near_screws_mesh_size = 1.8\n")
