@@ -10,7 +10,7 @@ import trimesh
 from vsurgery.fe.model import ElementBlock
 from vsurgery.geometry.collision import signed_distance
 from vsurgery.model.cortex import cancellous_core
-from vsurgery.model.parts import Sizing, mesh_bone, quadratic
+from vsurgery.model.parts import Refinement, Sizing, mesh_bone, quadratic
 from vsurgery.model.quality import block_quality, min_dihedral_deg
 from vsurgery.model.tetmesh import TetMesh, boundary_faces, refine, tetrahedralize
 
@@ -132,7 +132,7 @@ def test_the_bone_around_a_screw_is_meshed_at_the_finer_size():
     # leaves longer are bisected).
     cube = trimesh.creation.box(extents=[30.0, 30.0, 30.0])
     axis = np.array([[[-8.0, 0.0, 0.0], [8.0, 0.0, 0.0]]])
-    sizing = Sizing(axis, 1.8, 3.0, 5.0)
+    sizing = Sizing((Refinement(1.8, 3.0, segments=axis),), 5.0)
     plain = refine(tetrahedralize(cube, edge=5.0, envelope=0.4), 5.0)
     fine = refine(tetrahedralize(cube, edge=5.0, envelope=0.4, sizing=sizing), sizing.limit)
     for mesh in (plain, fine):
@@ -148,3 +148,30 @@ def test_the_bone_around_a_screw_is_meshed_at_the_finer_size():
     # most of the refinement is near the axis: the cube away from it is as coarse as before
     assert np.median(length[~near]) > 2.5
     assert len(fine.tets) > len(plain.tets)
+
+
+def test_the_bone_under_an_articular_patch_is_meshed_at_the_finer_size():
+    # A 30 mm cube at 5 mm with a 6 mm x 6 mm patch of points on its top face (a joint's
+    # articular surface, 0.5 mm apart) refined to 1.2 mm within 1.5 mm of it: the top face
+    # under the patch has 1.2 mm edges, so a 36 mm^2 patch is covered by tens of boundary
+    # faces where the plain mesh gives it about one; a second zone (a screw's, 1.8 mm)
+    # elsewhere keeps its own size: each point gets the finest of the zones it lies in.
+    cube = trimesh.creation.box(extents=[30.0, 30.0, 30.0])
+    u = np.arange(-3.0, 3.01, 0.5)
+    patch = np.array([(x, y, 15.0) for x in u for y in u])
+    axis = np.array([[[-8.0, 0.0, -8.0], [8.0, 0.0, -8.0]]])
+    sizing = Sizing((Refinement(1.2, 1.5, points=patch), Refinement(1.8, 3.0, segments=axis)), 5.0)
+    assert sizing.limit(np.array([[0.0, 0.0, 15.0], [0.0, 0.0, -8.0], [0.0, 0.0, 0.0]])) == (
+        pytest.approx([1.2, 1.8, 5.0])
+    )
+    fine = refine(tetrahedralize(cube, edge=5.0, envelope=0.4, sizing=sizing), sizing.limit)
+    assert fine.volumes.sum() == pytest.approx(27000.0, rel=0.005)
+    edges, _ = fine.edges()
+    ends = fine.nodes[edges]
+    length = np.linalg.norm(ends[:, 0] - ends[:, 1], axis=1)
+    middle = ends.mean(axis=1)
+    on_patch = (np.abs(middle[:, :2]).max(axis=1) < 3.0) & (middle[:, 2] > 14.5)
+    assert on_patch.sum() > 20
+    assert length[on_patch].max() <= 1.2 + 1e-9
+    assert length.max() <= 5.0 + 1e-9
+    assert np.median(length[~sizing.near(middle)]) > 2.5

@@ -62,6 +62,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "the bones' own, H)",
     )
     parser.add_argument(
+        "--bone-at-joints-mesh-size",
+        type=float,
+        default=None,
+        metavar="H",
+        help="the longest element edge of bone (and so of cartilage) within 1.5 mm of the "
+        "articular patches of the joints modelled by contact, or of those --refine-joint "
+        "names, mm (default: the bones' own, H)",
+    )
+    parser.add_argument(
+        "--refine-joint",
+        action="append",
+        default=None,
+        metavar="JOINT",
+        help="a joint --bone-at-joints-mesh-size applies to, e.g. scaphoid-trapezium "
+        "(repeatable; default: every joint modelled by contact)",
+    )
+    parser.add_argument(
         "--envelope",
         type=float,
         default=0.1,
@@ -164,6 +181,8 @@ def run(args: argparse.Namespace) -> int:
         mesh_size=args.mesh_size,
         implant_mesh_size=implant,
         bone_near_screws_mesh_size=args.bone_near_screws_mesh_size,
+        bone_at_joints_mesh_size=args.bone_at_joints_mesh_size,
+        refined_joints=args.refine_joint,
         envelope=args.envelope,
         materials=MaterialLibrary.study(args.cartilage_material),
     )

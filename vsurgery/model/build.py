@@ -40,7 +40,7 @@ from vsurgery.model.implants import BOND_MM, ImplantSettings, model_implant, scr
 from vsurgery.model.joints import CONTACT, TIE, JointContactSettings, model_joint, treatments
 from vsurgery.model.ligaments import SPRINGS_PER_LIGAMENT, add_ligament
 from vsurgery.model.materials import CARTILAGE_E, MaterialLibrary
-from vsurgery.model.parts import MeshJob, mesh_parts, segment_distances
+from vsurgery.model.parts import MeshJob, Refinement, mesh_parts, segment_distances
 
 #: The mesh sizes a model may be built at, mm: below, a wrist has millions of elements;
 #: above, a 2.6 mm cortex has no element through it.
@@ -49,6 +49,10 @@ MESH_SIZE_RANGE = (0.5, 5.0)
 #: `ModelSettings.bone_near_screws_mesh_size`: the screw's radius (1.2 mm) and a layer of
 #: elements around its hole.
 NEAR_SCREW_MM = 3.0
+#: Bone within this distance of a refined joint's articular patch, mm, is meshed at
+#: `ModelSettings.bone_at_joints_mesh_size`: the patch (its vertices lie up to a
+#: construct's facet apart, under a millimetre) and the faces around its rim.
+NEAR_JOINT_MM = 1.5
 #: Rounds of thinning two layers of a joint apart where their tops still meet.
 SEPARATION_ROUNDS = 3
 #: The step's stabilisation (`vsurgery.fe.model.Step`): bones that only cartilage contact
@@ -80,6 +84,13 @@ class ModelSettings:
         gave implant peaks of 63 and 151 MPa in the same screw. Opt-in (the study's
         ``[mesh]`` key, ``vsurgery model --bone-near-screws-mesh-size``): of two refined
         meshings of the radial construct one did not solve (docs/evaluation.md)
+    bone_at_joints_mesh_size : the longest element edge of bone within `NEAR_JOINT_MM` of
+        the articular patch of each joint in `refined_joints` modelled by contact, mm (None:
+        `mesh_size`), and so of the cartilage wedges on it: the shipped wrist's
+        scaphotrapezial patch is 20 mm^2, two or three faces of a 5 mm mesh, and under the
+        grip those wedges turned inside out
+    refined_joints : the joints `bone_at_joints_mesh_size` applies to, by name (None: every
+        joint modelled by contact)
     cortex : the cortical shell's thickness, mm (the study: 2.6)
     cartilage_rows : rows of quadratic wedges through a cartilage layer's thickness (one:
         two rows of the coarse wrist's 0.35 to 0.8 mm layers on 5 mm faces are wedges 15
@@ -99,6 +110,8 @@ class ModelSettings:
     implant_mesh_size: float = 0.8
     envelope: float = 0.1
     bone_near_screws_mesh_size: float | None = None
+    bone_at_joints_mesh_size: float | None = None
+    refined_joints: tuple[str, ...] | None = None
     cortex: float = 2.6
     cartilage_rows: int = 1
     springs_per_ligament: int = SPRINGS_PER_LIGAMENT
@@ -110,9 +123,17 @@ class ModelSettings:
 
     def __post_init__(self) -> None:
         lo, hi = MESH_SIZE_RANGE
-        if self.bone_near_screws_mesh_size is None:
-            object.__setattr__(self, "bone_near_screws_mesh_size", self.mesh_size)
-        for name in ("mesh_size", "implant_mesh_size", "bone_near_screws_mesh_size"):
+        for name in ("bone_near_screws_mesh_size", "bone_at_joints_mesh_size"):
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, self.mesh_size)
+        if self.refined_joints is not None:
+            object.__setattr__(self, "refined_joints", tuple(self.refined_joints))
+        for name in (
+            "mesh_size",
+            "implant_mesh_size",
+            "bone_near_screws_mesh_size",
+            "bone_at_joints_mesh_size",
+        ):
             value = getattr(self, name)
             if (
                 isinstance(value, bool)
@@ -139,6 +160,9 @@ class ModelSettings:
             "mesh_size_mm": self.mesh_size,
             "implant_mesh_size_mm": self.implant_mesh_size,
             "envelope_mm": self.envelope,
+            "bone_near_screws_mesh_size_mm": self.bone_near_screws_mesh_size,
+            "bone_at_joints_mesh_size_mm": self.bone_at_joints_mesh_size,
+            "refined_joints": None if self.refined_joints is None else list(self.refined_joints),
             "cortex_mm": self.cortex,
             "cartilage_rows": self.cartilage_rows,
             "springs_per_ligament": self.springs_per_ligament,
@@ -213,16 +237,8 @@ def build_model(
 
     builder = ModelBuilder(construct, settings.materials.materials)
     jobs, anchors = [], []
-    axes = np.array(
-        [(s.head, s.head + s.length * s.axis) for i in construct.implants for s in i.screws]
-    ).reshape(-1, 2, 3)
-    fine_edge = min(settings.bone_near_screws_mesh_size, settings.mesh_size)
+    zones = _refinements(construct, treated, settings)
     for bone, surface in construct.bones.items():
-        near = (
-            _segments_near(axes, surface, NEAR_SCREW_MM)
-            if fine_edge < settings.mesh_size
-            else axes[:0]
-        )
         jobs.append(
             MeshJob(
                 bone,
@@ -232,9 +248,7 @@ def build_model(
                 settings.envelope,
                 construct.original(bone),
                 settings.cortex,
-                near,
-                fine_edge,
-                NEAR_SCREW_MM,
+                zones.get(bone, ()),
             )
         )
         anchors.append(bone)
@@ -424,6 +438,47 @@ def _fitted(layer) -> dict:
         "share_fitted_to_the_joint_space": round(layer.thinned_fraction, 4),
         "bare_area_mm2": round(layer.trimmed_area, 2),
     }
+
+
+def _refinements(construct, treated, settings: ModelSettings) -> dict[str, tuple]:
+    """Return by bone the zones of it meshed finer than the bones' size (`Refinement`):
+    around the screws (`NEAR_SCREW_MM`) and under the refined joints' articular patches
+    (`NEAR_JOINT_MM`); a bone with neither is left out (and keeps its cache key)."""
+    joints = {j.name for j in construct.anatomy.joints}
+    unknown = sorted(set(settings.refined_joints or ()) - joints)
+    if unknown:
+        raise InputError(
+            f"refined joints {unknown} are not joints of the construct; its joints: "
+            f"{sorted(joints)}"
+        )
+    zones: dict[str, list] = {}
+    screw_edge = min(settings.bone_near_screws_mesh_size, settings.mesh_size)
+    if screw_edge < settings.mesh_size:
+        axes = np.array(
+            [(s.head, s.head + s.length * s.axis) for i in construct.implants for s in i.screws]
+        ).reshape(-1, 2, 3)
+        for bone, surface in construct.bones.items():
+            near = _segments_near(axes, surface, NEAR_SCREW_MM)
+            if len(near):
+                zones.setdefault(bone, []).append(
+                    Refinement(screw_edge, NEAR_SCREW_MM, segments=near)
+                )
+    joint_edge = min(settings.bone_at_joints_mesh_size, settings.mesh_size)
+    if joint_edge < settings.mesh_size:
+        refined = settings.refined_joints
+        patches: dict[str, list] = {}
+        for layer in construct.cartilage:
+            if (
+                layer.bone in construct.bones
+                and treated.get(layer.joint) == CONTACT
+                and (refined is None or layer.joint in refined)
+            ):
+                patches.setdefault(layer.bone, []).append(np.asarray(layer.base.vertices))
+        for bone, points in patches.items():
+            zones.setdefault(bone, []).append(
+                Refinement(joint_edge, NEAR_JOINT_MM, points=np.vstack(points))
+            )
+    return {bone: tuple(found) for bone, found in zones.items()}
 
 
 def _segments_near(segments: np.ndarray, surface, reach: float) -> np.ndarray:

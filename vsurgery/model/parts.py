@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 import trimesh
+from scipy.spatial import cKDTree
 
 from vsurgery.cache import cache_path, cached_arrays, content_key
 from vsurgery.errors import ModelError, VSurgeryError
@@ -119,10 +120,10 @@ class MeshJob:
     """One body to mesh: a bone (`kind` ``bone``, with its `original` surface and `cortex`
     thickness: `mesh_bone`) or a plate or screw (`mesh_solid`).
 
-    fine : (k, 2, 3) mm, segments (a screw's axis from head to tip) within `fine_reach` mm
-        of which the edges are `fine_edge` mm long instead of `max_edge` (`Sizing`): the
+    refinements : the zones meshed finer than `max_edge` (`Refinement`, `Sizing`): the
         bone around a screw meshed as finely as the screw, so that the screw bonded to it
-        is not held by elements twice its diameter
+        is not held by elements twice its diameter; the bone under a joint's cartilage, so
+        that a small articular patch is carried by more than a few wedges
     """
 
     name: str
@@ -132,9 +133,7 @@ class MeshJob:
     envelope: float
     original: trimesh.Trimesh | None = None
     cortex: float = 0.0
-    fine: np.ndarray = field(default_factory=lambda: np.zeros((0, 2, 3)))
-    fine_edge: float = 0.0
-    fine_reach: float = 0.0
+    refinements: tuple[Refinement, ...] = ()
 
     def __reduce__(self):
         # To a worker process as plain arrays: a surface carries caches (its boolean solid,
@@ -145,8 +144,7 @@ class MeshJob:
         return (
             _job,
             (self.name, self.kind, arrays(self.surface), self.max_edge, self.envelope,
-             arrays(self.original), self.cortex, np.asarray(self.fine), self.fine_edge,
-             self.fine_reach),
+             arrays(self.original), self.cortex, self.refinements),
         )  # fmt: skip
 
     @property
@@ -156,17 +154,17 @@ class MeshJob:
         if self.original is not None:
             parts += [np.asarray(self.original.vertices), np.asarray(self.original.faces)]
         settings = f"{self.kind} {self.max_edge} {self.envelope} {self.cortex}"
-        if len(self.fine):
-            settings += f" fine {self.fine_edge} {self.fine_reach} bounded"
-            parts.append(np.asarray(self.fine, dtype=np.float64))
+        for zone in self.refinements:
+            settings += zone.token
+            parts.append(zone.segments if len(zone.segments) else zone.points)
         return content_key([MESHING_VERSION, _mesher_version(), settings, *parts])
 
     @property
     def sizing(self) -> Sizing | None:
         """The edge length wanted at each point (None: `max_edge` everywhere)."""
-        if not len(self.fine):
+        if not self.refinements:
             return None
-        return Sizing(np.asarray(self.fine), self.fine_edge, self.fine_reach, self.max_edge)
+        return Sizing(self.refinements, self.max_edge)
 
     @property
     def cached(self) -> bool:
@@ -207,18 +205,15 @@ class MeshJob:
         return _part(self.name, self.kind, linear, regions)
 
 
-def _job(
-    name, kind, surface, max_edge, envelope, original, cortex, fine, fine_edge, fine_reach
-) -> MeshJob:
+def _job(name, kind, surface, max_edge, envelope, original, cortex, refinements) -> MeshJob:
     """Rebuild a `MeshJob` from `MeshJob.__reduce__`'s arrays."""
 
     def mesh(arrays):
         return None if arrays is None else trimesh.Trimesh(*arrays, process=False)
 
     return MeshJob(
-        name, kind, mesh(surface), max_edge, envelope, mesh(original), cortex, fine,
-        fine_edge, fine_reach,
-    )  # fmt: skip
+        name, kind, mesh(surface), max_edge, envelope, mesh(original), cortex, refinements
+    )
 
 
 #: fTetWild's tetrahedra come out with their longest edge about this many times the size
@@ -227,30 +222,78 @@ def _job(
 SIZING_OVERSHOOT = 1.45
 
 
+@dataclass(frozen=True, eq=False)
+class Refinement:
+    """A zone of a body meshed finer: within `reach` mm of any of `segments` (k, 2, 3) mm
+    (a screw's axis from head to tip) or of any of `points` (m, 3) mm (the vertices of a
+    joint's articular patch), no edge longer than `edge` mm. One of the two is given."""
+
+    edge: float
+    reach: float
+    segments: np.ndarray = field(default_factory=lambda: np.zeros((0, 2, 3)))
+    points: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "segments", np.asarray(self.segments, np.float64))
+        object.__setattr__(self, "points", np.asarray(self.points, np.float64).reshape(-1, 3))
+
+    @property
+    def token(self) -> str:
+        """What the zone adds to its body's cache key (besides its geometry)."""
+        if len(self.segments):
+            return f" fine {self.edge} {self.reach} bounded longest-edge"
+        return f" near points {self.edge} {self.reach}"
+
+    @cached_property
+    def _tree(self) -> cKDTree:
+        return cKDTree(self.points)
+
+    def near(self, points: np.ndarray) -> np.ndarray:
+        """Whether each of `points` (n, 3) mm lies in the zone, (n,) bool."""
+        points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        near = np.zeros(len(points), dtype=bool)
+        if len(self.points):
+            near |= np.isfinite(self._tree.query(points, distance_upper_bound=self.reach)[0])
+        if len(self.segments):
+            for start in range(0, len(points), SEGMENT_CHUNK):
+                chunk = points[start : start + SEGMENT_CHUNK]
+                near[start : start + len(chunk)] |= (
+                    segment_distances(chunk, self.segments) <= self.reach
+                ).any(axis=1)
+        return near
+
+
+#: Points whose distances to a zone's segments are taken at a time (memory: this times the
+#: segments times 24 bytes).
+SEGMENT_CHUNK = 20_000
+
+
 @dataclass(frozen=True)
 class Sizing:
-    """The longest edge wanted at a point, mm: `fine_edge` within `reach` of any of the
-    `segments` (k, 2, 3) mm, `coarse_edge` elsewhere; fTetWild's sizing field, which it
-    samples on its own background mesh, is asked for `SIZING_OVERSHOOT` times less near
-    the segments, and `refine` then bisects every edge longer than `limit`."""
+    """The longest edge wanted at a point, mm: the finest edge of the `zones` it lies in,
+    `coarse_edge` outside them; fTetWild's sizing field, which it samples on its own
+    background mesh, is asked for `SIZING_OVERSHOOT` times less in the zones, and `refine`
+    then bisects every edge longer than `limit`."""
 
-    segments: np.ndarray
-    fine_edge: float
-    reach: float
+    zones: tuple[Refinement, ...]
     coarse_edge: float
 
     def __call__(self, point) -> float:
         """What fTetWild is asked for at `point` (3,), mm."""
-        near = self.near(np.asarray(point, dtype=np.float64).reshape(1, 3))[0]
-        return self.fine_edge / SIZING_OVERSHOOT if near else self.coarse_edge
+        edge = float(self.limit(np.asarray(point, dtype=np.float64).reshape(1, 3))[0])
+        return edge / SIZING_OVERSHOOT if edge < self.coarse_edge else edge
 
     def limit(self, points: np.ndarray) -> np.ndarray:
         """The longest edge allowed at `points` (k, 3), mm (k,): what `refine` bounds."""
-        return np.where(self.near(points), self.fine_edge, self.coarse_edge)
+        edge = np.full(len(points), self.coarse_edge)
+        for zone in self.zones:
+            inside = zone.near(points)
+            edge[inside] = np.minimum(edge[inside], zone.edge)
+        return edge
 
     def near(self, points: np.ndarray) -> np.ndarray:
-        """Whether each of `points` (k, 3) lies within `reach` of a segment, (k,) bool."""
-        return (segment_distances(points, self.segments) <= self.reach).any(axis=1)
+        """Whether each of `points` (k, 3) lies in a zone, (k,) bool."""
+        return self.limit(points) < self.coarse_edge
 
 
 def segment_distances(points: np.ndarray, segments: np.ndarray) -> np.ndarray:

@@ -151,12 +151,15 @@ def refine(mesh: TetMesh, max_edge: float | Callable[[np.ndarray], np.ndarray]) 
     """Return `mesh` with every edge longer than `max_edge` (mm; or a function of the
     edges' midpoints (k, 3) mm giving each its longest length (k,), mm) bisected.
 
-    Each round bisects a set of long edges of which no two share a tetrahedron (each the
-    longest long edge of all its tetrahedra, ties broken by index), splitting every
-    tetrahedron around it in two through the edge's midpoint: the mesh stays conforming and
-    the regions carry over. Boundary midpoints lie on the straight boundary edges, so the
-    surface stays within the meshing envelope. Each round bisects at least the longest edge
-    still too long; `MAX_REFINEMENT_ROUNDS` bounds the rounds.
+    A tetrahedron with a long edge has its longest edge bisected, long or not (Rivara's
+    longest-edge bisection: where the bound varies, bisecting a long edge that is not its
+    tetrahedron's longest can go on for ever in a sliver, each bisection leaving an edge as
+    long). Each round bisects a set of such edges of which no two share a tetrahedron (each
+    the most urgent, longest first, ties broken by index, of all its tetrahedra),
+    splitting every tetrahedron around it in two through the edge's midpoint: the mesh
+    stays conforming and the regions carry over. Boundary midpoints lie on the straight
+    boundary edges, so the surface stays within the meshing envelope. Each round bisects at
+    least the most urgent edge; `MAX_REFINEMENT_ROUNDS` bounds the rounds.
     """
     nodes, tets, region = mesh.nodes, mesh.tets, mesh.region
     for _ in range(MAX_REFINEMENT_ROUNDS):
@@ -172,10 +175,13 @@ def refine(mesh: TetMesh, max_edge: float | Callable[[np.ndarray], np.ndarray]) 
         # Priority: longer first; a unique rank breaks ties.
         rank = np.empty(len(edges), dtype=np.int64)
         rank[np.lexsort((np.arange(len(edges)), length))] = np.arange(len(edges))
-        priority = np.where(long, rank, -1)
-        best = priority[tet_edges].max(axis=1)  # per tet: its most urgent long edge
+        marked = long[tet_edges].any(axis=1)
+        wanted = np.zeros(len(edges), dtype=bool)  # the longest edge of a marked tet
+        wanted[tet_edges[marked, rank[tet_edges[marked]].argmax(axis=1)]] = True
+        priority = np.where(wanted, rank, -1)
+        best = priority[tet_edges].max(axis=1)  # per tet: its most urgent edge
         # An edge is bisected only if it is the most urgent of every tet around it.
-        chosen = long.copy()
+        chosen = wanted.copy()
         chosen[tet_edges[priority[tet_edges] != best[:, None]]] = False
         split = np.flatnonzero(chosen)
         midpoint = np.full(len(edges), -1)

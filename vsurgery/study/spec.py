@@ -141,7 +141,7 @@ class Study:
     load_cases: tuple[LoadCaseRun, ...]
     title: str = ""
     resolution: str = "demo"
-    mesh: Mapping[str, float] = field(default_factory=dict)
+    mesh: Mapping[str, Any] = field(default_factory=dict)
     solver: str = "embedded"
     materials: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     variations: tuple[Variation, ...] = ()
@@ -242,7 +242,7 @@ class Study:
             variants=variants,
         )
 
-    def settings_values(self, full: bool = False) -> dict[str, float]:
+    def settings_values(self, full: bool = False) -> dict[str, Any]:
         """Return the mesh settings: the resolution's (``full`` when `full`), then the
         study's [mesh] keys over them."""
         return dict(RESOLUTIONS["full" if full else self.resolution]) | dict(self.mesh)
@@ -327,9 +327,20 @@ def study_schema() -> Parameter:
             _names("load_cases", "the load cases it applies to (default: all)"),
         ),
     )
-    mesh = tuple(
-        Parameter(name=key, type=float, unit="mm", minimum=0.01, maximum=10.0)
-        for key in (*RESOLUTIONS["full"], "bone_near_screws_mesh_size")
+    mesh = (
+        *(
+            Parameter(name=key, type=float, unit="mm", minimum=0.01, maximum=10.0)
+            for key in (
+                *RESOLUTIONS["full"],
+                "bone_near_screws_mesh_size",
+                "bone_at_joints_mesh_size",
+            )
+        ),
+        _names(
+            "refined_joints",
+            "the joints bone_at_joints_mesh_size applies to (default: "
+            "every joint modelled by contact)",
+        ),
     )
     return Parameter(
         name="study",
