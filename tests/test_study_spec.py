@@ -51,6 +51,21 @@ def test_the_mesh_table_sets_the_bone_size_near_the_screws(tmp_path):
     # without the key the bone near the screws is meshed as the rest of the bone
     settings = ModelSettings(**Study.from_toml(write(tmp_path, LEAST_STUDY)).settings_values())
     assert settings.bone_near_screws_mesh_size == 5.0
+    assert (settings.bone_at_joints_mesh_size, settings.refined_joints) == (5.0, None)
+
+
+def test_the_mesh_table_refines_the_joints_it_names(tmp_path):
+    from vsurgery.model.build import ModelSettings
+
+    text = '[mesh]\nbone_at_joints_mesh_size = 1.8\nrefined_joints = ["scaphoid-trapezium"]\n'
+    settings = ModelSettings(
+        **Study.from_toml(write(tmp_path, LEAST_STUDY + text)).settings_values()
+    )
+    assert settings.bone_at_joints_mesh_size == 1.8
+    assert settings.refined_joints == ("scaphoid-trapezium",)
+    bad = LEAST_STUDY + '[mesh]\nrefined_joints = "scaphoid-trapezium"\n'
+    with pytest.raises(InputError, match="refined_joints"):
+        Study.from_toml(write(tmp_path, bad))
 
 
 def test_a_wrong_type_names_the_file_and_line(tmp_path):

@@ -66,7 +66,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=float,
         default=None,
         metavar="H",
-        help="the longest element edge of bone (and so of cartilage) within 1.5 mm of the "
+        help="the longest element edge of bone (and so of cartilage) within 2.5 mm of the "
         "articular patches of the joints modelled by contact, or of those --refine-joint "
         "names, mm (default: the bones' own, H)",
     )

@@ -50,9 +50,12 @@ MESH_SIZE_RANGE = (0.5, 5.0)
 #: elements around its hole.
 NEAR_SCREW_MM = 3.0
 #: Bone within this distance of a refined joint's articular patch, mm, is meshed at
-#: `ModelSettings.bone_at_joints_mesh_size`: the patch (its vertices lie up to a
-#: construct's facet apart, under a millimetre) and the faces around its rim.
-NEAR_JOINT_MM = 1.5
+#: `ModelSettings.bone_at_joints_mesh_size`. A face that carries the patch's cartilage has
+#: its centre on the patch (`vsurgery.model.parts.ON_PATCH_MM`), and `refine` bisects an
+#: edge by where its midpoint lies: a third of a 5 mm face's median from its centre, plus
+#: the spacing of the patch's vertices (under a millimetre). At 1.5 mm the trapezium's
+#: layer facing the trapezoid kept a 4.9 mm edge.
+NEAR_JOINT_MM = 2.5
 #: Rounds of thinning two layers of a joint apart where their tops still meet.
 SEPARATION_ROUNDS = 3
 #: The step's stabilisation (`vsurgery.fe.model.Step`): bones that only cartilage contact
@@ -85,10 +88,9 @@ class ModelSettings:
         ``[mesh]`` key, ``vsurgery model --bone-near-screws-mesh-size``): of two refined
         meshings of the radial construct one did not solve (docs/evaluation.md)
     bone_at_joints_mesh_size : the longest element edge of bone within `NEAR_JOINT_MM` of
-        the articular patch of each joint in `refined_joints` modelled by contact, mm (None:
-        `mesh_size`), and so of the cartilage wedges on it: the shipped wrist's
-        scaphotrapezial patch is 20 mm^2, two or three faces of a 5 mm mesh, and under the
-        grip those wedges turned inside out
+        the articular patches of the `refined_joints`, mm (None: `mesh_size`), and so of
+        the cartilage wedges on them: the shipped wrist's scaphotrapezial patches are about
+        20 mm^2 (ten wedges at 5 mm), and under the grip those wedges turned inside out
     refined_joints : the joints `bone_at_joints_mesh_size` applies to, by name (None: every
         joint modelled by contact)
     cortex : the cortical shell's thickness, mm (the study: 2.6)
@@ -468,10 +470,10 @@ def _refinements(construct, treated, settings: ModelSettings) -> dict[str, tuple
         refined = settings.refined_joints
         patches: dict[str, list] = {}
         for layer in construct.cartilage:
-            if (
-                layer.bone in construct.bones
-                and treated.get(layer.joint) == CONTACT
-                and (refined is None or layer.joint in refined)
+            if layer.bone in construct.bones and (
+                layer.joint in refined
+                if refined is not None
+                else treated.get(layer.joint) == CONTACT
             ):
                 patches.setdefault(layer.bone, []).append(np.asarray(layer.base.vertices))
         for bone, points in patches.items():
