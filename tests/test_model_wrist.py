@@ -13,6 +13,7 @@ import pytest
 from vsurgery.cli import main
 from vsurgery.errors import InputError, ModelError, UnknownNameError
 from vsurgery.fe.deck import write_deck
+from vsurgery.geometry.collision import signed_distance
 from vsurgery.model.build import ModelSettings, build_model
 from vsurgery.model.materials import CARTILAGE_E
 from vsurgery.model.summary import model_summary
@@ -190,6 +191,50 @@ def test_model_json_says_where_the_cartilage_departs_from_the_study(
     assert records["lunate-cartilage-radius"]["share_fitted_to_the_joint_space"] < 0.5
 
 
+STT = ("scaphoid-trapezium", "scaphoid-trapezoid", "trapezium-trapezoid")
+
+
+def test_a_refined_joint_has_its_bone_and_cartilage_meshed_finer(
+    healthy_push_up, healthy_construct, coarse_settings
+):
+    """Refined to 2.5 mm, the scaphotrapezial joints' layers (about 20 mm^2 on the
+    scaphoid, 10 wedges at 5 mm, some with edges over 2.5 mm) stand on no bone face with
+    an edge longer than 2.5 mm and have more wedges covering the same patch, as does the
+    tied trapezium-trapezoid joint when named; the joints of bones not named keep their
+    mesh; model.json says which joints were refined."""
+    settings = replace(coarse_settings, bone_at_joints_mesh_size=2.5, refined_joints=STT)
+    registry = Registry(get_plugin_manager(autoload=True))
+    refined = build_model(healthy_construct, registry, "push-up", settings=settings)
+    coarse = {r["name"]: r for r in model_summary(healthy_push_up)["cartilage"]}
+    fine = {r["name"]: r for r in model_summary(refined)["cartilage"]}
+
+    def longest_bottom_edge(built, name):
+        wedges = next(b for b in built.model.blocks if b.name == name)
+        bottom = built.model.nodes[wedges.connectivity[:, :3]]  # the face on the bone
+        return np.linalg.norm(bottom - np.roll(bottom, 1, axis=1), axis=2).max()
+
+    for layer in healthy_construct.cartilage:
+        name = f"{layer.bone}-cartilage-{layer.facing}"
+        if name not in coarse:  # a joint modelled otherwise (the TFCC: springs)
+            assert name not in fine
+        elif layer.joint in STT:
+            assert longest_bottom_edge(refined, name) <= 2.5 + 1e-6, name
+            assert fine[name]["wedges"] > coarse[name]["wedges"], name
+            assert fine[name]["area_mm2"] == pytest.approx(coarse[name]["area_mm2"], rel=0.15)
+        elif not {layer.bone, layer.facing} & {"scaphoid", "trapezium", "trapezoid"}:
+            assert fine[name]["wedges"] == coarse[name]["wedges"], name
+    stt = [f"{x.bone}-cartilage-{x.facing}" for x in healthy_construct.cartilage if x.joint in STT]
+    assert max(longest_bottom_edge(healthy_push_up, name) for name in stt) > 2.5
+    assert model_summary(refined)["settings"]["refined_joints"] == list(STT)
+    with pytest.raises(InputError, match=r"refined joints \['scaphoid-moon'\]"):
+        build_model(
+            healthy_construct,
+            registry,
+            "push-up",
+            settings=replace(settings, refined_joints=("scaphoid-moon",)),
+        )
+
+
 def test_the_implant_is_bonded_and_rests_on_the_bones(dorsal_push_up, fca_constructs):
     built = dorsal_push_up
     [implant] = fca_constructs["dorsal"].implants
@@ -202,6 +247,17 @@ def test_the_implant_is_bonded_and_rests_on_the_bones(dorsal_push_up, fca_constr
     pair = contacts["dorsal-spider-lunate-contact"]
     interaction = built.model.interaction(pair.interaction)
     assert (interaction.stiffness, interaction.friction) == (600.0, 0.37)
+    # The plate faces the coarse bones' facets overlap start touching, unloaded (a
+    # clearance of 0: no load in either solver); the others keep their gaps, and none of
+    # their nodes is inside the bone.
+    seats = [c for c in built.model.contacts if c.name.endswith("-seat")]
+    assert seats and all(c.clearance == 0.0 for c in seats)
+    for name, c in contacts.items():
+        if name.startswith("dorsal-spider-") and name.endswith("-contact"):
+            bone = name.removeprefix("dorsal-spider-").removesuffix("-contact")
+            nodes = built.model.nodes[built.builder.surface_nodes(c.slave)]
+            depth = signed_distance(built.builder.surface_mesh(bone), nodes, 1.0)
+            assert c.clearance is None and not (depth > 0).any(), name
     # Fused bones bonded across their joints.
     assert {"lunate-capitate-fused", "capitate-hamate-fused"} <= ties
     assert built.model.block_material("dorsal-spider").constants == {"E": 105000.0, "nu": 0.33}
@@ -330,4 +386,8 @@ def test_the_cli_refuses_bad_input_and_writes_nothing(tmp_path, capsys):
     args = ["model", "wrist", "--load-case", "push-up", "--out", str(out)]
     assert main([*args, "--bone-near-screws-mesh-size", "0.1"]) == 2
     assert "bone near screws mesh size 0.1 mm is outside" in capsys.readouterr().err
+    refine = ["--mesh-size", "5", "--bone-at-joints-mesh-size", "2.5"]
+    assert main([*args, *refine, "--refine-joint", "scaphoid-moon"]) == 2
+    err = capsys.readouterr().err
+    assert "refined joints ['scaphoid-moon'] are not joints" in err and "Traceback" not in err
     assert not out.exists()

@@ -368,18 +368,13 @@ class ModelBuilder:
         friction: float,
         adjust: float,
         clearance: float | None = None,
-        overclosure: str = "load",
     ) -> None:
         """Add frictional penalty contact between two surfaces (`stiffness` MPa/mm;
-        `adjust` and `clearance` mm, and `overclosure`, as `ContactPair` has them)."""
+        `adjust` and `clearance` mm, as `ContactPair` has them)."""
         self._surface(slave), self._surface(master)
         interaction = f"{name}-behaviour"
         self.interactions[interaction] = Interaction(interaction, stiffness, friction)
-        self.contacts.append(
-            ContactPair(
-                name, slave, master, interaction, adjust, clearance, overclosure=overclosure
-            )
-        )
+        self.contacts.append(ContactPair(name, slave, master, interaction, adjust, clearance))
 
     def spring_set(
         self,

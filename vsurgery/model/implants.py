@@ -10,7 +10,12 @@ As the reference study models them:
 - plate-bone contact by penalty, 600 N/mm, friction 0.37: the plate's surface near each
   bone it may rest on, against that bone (``dorsal-spider-lunate-contact``). The study's
   "normal stiffness 600 N/mm" is taken as the penalty per unit area (600 MPa/mm), the form
-  a surface-to-surface penalty takes in both solvers.
+  a surface-to-surface penalty takes in both solvers. The plate lies in a bed reamed to
+  its shape, but a bone meshed coarser than the plate overlaps it by up to a millimetre
+  where its facets cut the bed's curves: the plate faces with a node inside the bone's
+  mesh (``dorsal-spider-lunate-seat``) start touching it, unloaded (a clearance of 0), the
+  others keep their gaps, so that the overlap is no load in either solver (CalculiX has
+  no per-point strain-free overclosure; both read a clearance alike).
 
 Screws are the slave side of their ties (their mesh is the finer one); ties rather than
 shared nodes, because the screws are meshed on their own (a fine, regular mesh of a
@@ -25,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from vsurgery.errors import ModelError
+from vsurgery.geometry.collision import signed_distance
 from vsurgery.model.builder import ModelBuilder
 
 #: A screw face is bonded to a body when its centre lies this close to it, mm (the drill
@@ -98,23 +104,34 @@ def model_implant(
             tied_nodes = np.union1d(tied_nodes, np.unique(body.faces[faces]))
         record["screws"].append(entry)
     for bone in implant.seat_bones:
-        faces = builder.faces_near(plate, builder.surface_mesh(bone), CONTACT_REACH_MM)
+        bone_surface = builder.surface_mesh(bone)
+        faces = builder.faces_near(plate, bone_surface, CONTACT_REACH_MM)
         if not len(faces):
             continue
-        slave = builder.face_surface(f"{plate}-on-{bone}", plate, faces)
         master = builder.face_surface(
             f"{bone}-under-{plate}", bone, _near_faces(builder, bone, plate, CONTACT_REACH_MM)
         )
-        builder.contact(
-            f"{plate}-{bone}-contact",
-            slave,
-            master,
-            settings.stiffness,
-            settings.friction,
-            settings.adjust,
-            overclosure="strain-free",
-        )
-        record["contacts"].append(f"{plate}-{bone}-contact")
+        corners = builder.nodes[builder.body(plate).faces[faces]].reshape(-1, 3)
+        inside = signed_distance(bone_surface, corners, CONTACT_REACH_MM) > 0.0  # NaN: far
+        seated = inside.reshape(len(faces), -1).any(axis=1)
+        for which, name, clearance in (
+            (~seated, f"{plate}-on-{bone}", None),
+            (seated, f"{plate}-seated-on-{bone}", 0.0),
+        ):
+            if not which.any():
+                continue
+            slave = builder.face_surface(name, plate, faces[which])
+            pair = f"{plate}-{bone}-{'seat' if clearance is not None else 'contact'}"
+            builder.contact(
+                pair,
+                slave,
+                master,
+                settings.stiffness,
+                settings.friction,
+                settings.adjust,
+                clearance=clearance,
+            )
+            record["contacts"].append(pair)
     return record
 
 
