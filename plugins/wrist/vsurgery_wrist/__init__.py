@@ -117,6 +117,15 @@ def vsurgery_load_cases() -> Iterator[LoadCase]:
                 minimum=0.0,
                 description="dorsal force on the triquetrum",
             ),
+            Parameter(
+                name="metacarpals",
+                type=str,
+                default="free",
+                choices=("free", "guided"),
+                description="the metacarpals' distal ends free (the study's) or guided along "
+                "their long axes, as in the grip (the hand resting on the chair): free, the "
+                "hand is held by nothing but the carpus's joints and ligaments",
+            ),
         ),
         apply=lazy("vsurgery_wrist.model:apply_push_up"),
         pose=lazy("vsurgery_wrist.model:extension_pose"),

@@ -26,7 +26,11 @@ Load cases (N, deg):
   ulna fixed;
 - ``push-up``: the carpus and metacarpals turned into extension about the radiolunate
   joint, 100 N on the palmar surface of the lunate and of the triquetrum toward dorsal (the
-  carpus's dorsal direction, after the extension), the proximal radius and ulna fixed.
+  carpus's dorsal direction, after the extension), the proximal radius and ulna fixed; the
+  metacarpals free (the study's), or with ``metacarpals = "guided"`` each one's distal end
+  moving only along its long axis, as in the grip (the hand resting on the chair). Free,
+  the hand is held by nothing but the radiocarpal contact, the ligaments and the TFCC, and
+  a static solve does not settle (docs/evaluation.md).
 """
 
 from __future__ import annotations
@@ -185,17 +189,25 @@ def _fix_forearm(builder) -> None:
         builder.fix(builder.end_nodes(bone, "proximal", FIXED_END_MM))
 
 
-def apply_max_grip(builder, **forces: float) -> None:
-    """Maximum-strength grip (see the module): `forces` are ``mc1_force`` .. ``mc5_force``, N."""
-    _fix_forearm(builder)
+def _guide_metacarpals(builder, case: str) -> dict[str, tuple[str, np.ndarray]]:
+    """Let each metacarpal's distal end move only along its long axis; return by
+    metacarpal its end's node set and the axis (unit, distal)."""
+    guided = {}
     for mc in METACARPALS:
-        force = forces[f"{mc}_force"]
         if mc not in builder.bones:
-            raise ModelError(f"max-grip loads {mc}, which the construct does not have")
+            raise ModelError(f"{case} guides {mc}, which the construct does not have")
         end = builder.end_nodes(mc, "distal", LOADED_END_MM)
         axis = builder.axis(mc)
         builder.slide(end, axis)
-        builder.force(f"{mc}-grip", end, -force * axis)
+        guided[mc] = (end, axis)
+    return guided
+
+
+def apply_max_grip(builder, **forces: float) -> None:
+    """Maximum-strength grip (see the module): `forces` are ``mc1_force`` .. ``mc5_force``, N."""
+    _fix_forearm(builder)
+    for mc, (end, axis) in _guide_metacarpals(builder, "max-grip").items():
+        builder.force(f"{mc}-grip", end, -forces[f"{mc}_force"] * axis)
 
 
 def extension_pose(construct, extension: float, **parameters: Any) -> dict[str, np.ndarray]:
@@ -213,9 +225,18 @@ def extension_pose(construct, extension: float, **parameters: Any) -> dict[str, 
     return {bone: turn for bone in construct.bones if bone not in FOREARM}
 
 
-def apply_push_up(builder, extension: float, lunate_force: float, triquetrum_force: float) -> None:
-    """Push-up from a chair (see the module)."""
+def apply_push_up(
+    builder,
+    extension: float,
+    lunate_force: float,
+    triquetrum_force: float,
+    metacarpals: str = "free",
+) -> None:
+    """Push-up from a chair (see the module); `metacarpals` ``guided``: each metacarpal's
+    distal end moves only along its long axis, as in the grip."""
     _fix_forearm(builder)
+    if metacarpals == "guided":
+        _guide_metacarpals(builder, "push-up")
     dorsal = builder.direction("lunate", "dorsal")
     for bone, force in (("lunate", lunate_force), ("triquetrum", triquetrum_force)):
         if bone not in builder.bones:
