@@ -159,6 +159,38 @@ def test_an_overclosed_patch_starts_unloaded_where_overclosure_is_strain_free():
         assert further == pytest.approx(at_rest + 50.0 * 0.01 * area, rel=1e-5)
 
 
+def test_a_patch_inside_a_concave_kink_starts_unloaded_at_a_clearance_of_0(monkeypatch):
+    """A patch 0.6 mm inside a concave master (a reamed bed's floor and wall: two flat faces
+    meeting at 46 deg, the master's solid outside the cylinder), at a clearance of 0:
+    each point moved out along its first normal finds the other face still over it, and
+    the pair carried 29 N at rest (at a tenth of the grip the dorsal plate's peak was
+    446 MPa, ccx's on the same deck 25 MPa). Moved out again until nothing is left inside,
+    it carries under 0.02 % of the 300 N that the overlap would press with as load."""
+    from vsurgery.solvers.embedded import contact
+
+    def reversed_faces(faces):  # normals toward the axis: the master's solid is r > R
+        return faces[:, [0, 2, 1, 5, 4, 3]]
+
+    master, master_faces = cylinder_faces(
+        RADIUS, np.linspace(-0.8, 0.8, 3), np.linspace(-3, 3, 3), flat=True
+    )
+    slave, slave_faces = cylinder_faces(
+        RADIUS + 0.6, np.linspace(-0.3, 0.3, 5), np.linspace(-1, 1, 3), len(master)
+    )
+    nodes = np.vstack([master, slave])
+    faces = ({6: reversed_faces(slave_faces)}, {6: reversed_faces(master_faces)})
+
+    def at_rest() -> float:
+        pair = PenaltyContact("bed", *faces, nodes, 50.0, 0.0, 50.0, 0.0, clearance=0.0)
+        zero = np.zeros_like(nodes)
+        return pair.evaluate(nodes, zero, pair.initial_state()).normal
+
+    as_load = 50.0 * 0.6 * (RADIUS + 0.6) * 0.6 * 2.0  # k_n x depth x area, N
+    assert at_rest() < 2e-4 * as_load
+    monkeypatch.setattr(contact, "CLOSING_PASSES", 0)  # moved out once, along one normal
+    assert at_rest() > 0.05 * as_load
+
+
 def test_a_contact_pair_names_an_unknown_overclosure_rule():
     from vsurgery.errors import ModelError
     from vsurgery.fe.model import ContactPair

@@ -81,8 +81,10 @@ CONTACT_RULES = {6: _split_in_four(_triangle_rule_6())}
 #: Gap (mm) up to which a slave point counts as touching.
 TOUCHING = 1e-9
 
-#: Passes that move a strain-free pair's overclosed points out onto their master.
-STRAIN_FREE_PASSES = 3
+#: Passes that move the points a pair starts touching (strain-free or at a clearance)
+#: out onto their master again where, moved along their first normal, they found another
+#: closest point still inside it.
+CLOSING_PASSES = 3
 
 #: How far (a share of the master's longest edge) a Newton correction may carry a slave
 #: point that is open into the master before it is cut back to there
@@ -302,13 +304,17 @@ class PenaltyContact:
         else:
             closed = np.zeros(len(self.area))
         self.shift = -closed[:, None] * normal0
-        if strain_free and clearance is None and moved is None:
-            # a point moved out along its normal may find another closest point, still
-            # inside: over the dorsal plate's 1.1 mm overlap with a coarse hamate, one pass
-            # left 15 N at rest (21 MPa at the deepest point)
-            for _ in range(STRAIN_FREE_PASSES):
+        # a point moved out along its normal may find another closest point, still inside:
+        # over the dorsal plate's 1.1 mm overlap with a coarse hamate, one pass left 15 N
+        # at rest (21 MPa at the deepest point) strain-free, and at a clearance of 0 the
+        # plate's peak was 446 MPa at a tenth of the grip where ccx's was 25 MPa
+        floor = clearance if clearance is not None else None
+        if floor is None and moved is None and strain_free:
+            floor = 0.0
+        if floor is not None:
+            for _ in range(CLOSING_PASSES):
                 tri1, _, _, _, gap1, normal1, _ = self._gaps(nodes)
-                left = np.where(tri1 >= 0, np.minimum(gap1, 0.0), 0.0)
+                left = np.where(tri1 >= 0, np.minimum(gap1 - floor, 0.0), 0.0)
                 self.shift -= left[:, None] * normal1
         self.adjusted = int(np.count_nonzero(closed))
 
