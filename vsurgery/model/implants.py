@@ -111,17 +111,18 @@ def model_implant(
         master = builder.face_surface(
             f"{bone}-under-{plate}", bone, _near_faces(builder, bone, plate, CONTACT_REACH_MM)
         )
-        corners = builder.nodes[builder.body(plate).faces[faces]].reshape(-1, 3)
-        inside = signed_distance(bone_surface, corners, CONTACT_REACH_MM) > 0.0  # NaN: far
-        seated = inside.reshape(len(faces), -1).any(axis=1)
-        for which, name, clearance in (
-            (~seated, f"{plate}-on-{bone}", None),
-            (seated, f"{plate}-seated-on-{bone}", 0.0),
+        # each face node (corners and mid-sides) measured once, though faces share them
+        face_nodes = builder.body(plate).faces[faces]
+        nodes, where = np.unique(face_nodes, return_inverse=True)
+        inside = signed_distance(bone_surface, builder.nodes[nodes], CONTACT_REACH_MM) > 0.0
+        seated = inside[where.reshape(face_nodes.shape)].any(axis=1)  # NaN (far): outside
+        for which, surface, pair, clearance in (
+            (~seated, f"{plate}-on-{bone}", f"{plate}-{bone}-contact", None),
+            (seated, f"{plate}-seated-on-{bone}", f"{plate}-{bone}-seat", 0.0),
         ):
             if not which.any():
                 continue
-            slave = builder.face_surface(name, plate, faces[which])
-            pair = f"{plate}-{bone}-{'seat' if clearance is not None else 'contact'}"
+            slave = builder.face_surface(surface, plate, faces[which])
             builder.contact(
                 pair,
                 slave,

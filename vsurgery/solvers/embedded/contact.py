@@ -308,7 +308,7 @@ class PenaltyContact:
         # over the dorsal plate's 1.1 mm overlap with a coarse hamate, one pass left 15 N
         # at rest (21 MPa at the deepest point) strain-free, and at a clearance of 0 the
         # plate's peak was 446 MPa at a tenth of the grip where ccx's was 25 MPa
-        floor = clearance if clearance is not None else None
+        floor = clearance
         if floor is None and moved is None and strain_free:
             floor = 0.0
         if floor is not None:
