@@ -202,3 +202,20 @@ def test_vtu_export_keeps_numbers_and_wedge_orientation(tmp_path):
     p = mesh.points[wedge[0]]
     assert np.cross(p[1] - p[0], p[2] - p[0]) @ (p[3] - p[0]) < 0
     np.testing.assert_allclose(mesh.point_data["x"], model.nodes[:, 0])
+
+
+def test_a_layer_pressed_between_bones_is_as_stiff_as_its_constrained_modulus():
+    """Springs standing for cartilage take its constrained modulus, M = K + 4 mu / 3: from
+    Table 1's neo-Hookean constants K = 2 / D1 = 13.33 and mu = 2 C10 = 0.56 MPa, and
+    E (1 - nu) / ((1 + nu) (1 - 2 nu)) from Eq. 1's E = 1.64 MPa, nu = 0.2."""
+    from vsurgery.model.materials import MaterialLibrary, layer_modulus
+
+    assert layer_modulus(MaterialLibrary.study()["cartilage"]) == pytest.approx(
+        2 / 0.15 + 4 / 3 * 0.56, rel=1e-12
+    )
+    assert layer_modulus(MaterialLibrary.study("eq-1")["cartilage"]) == pytest.approx(
+        1.64 * 0.8 / (1.2 * 0.6), rel=1e-12
+    )
+    assert layer_modulus(Material("disc", "linear-elastic", {"E": 10.0, "nu": 0.0})) == 10.0
+    with pytest.raises(ModelError, match="springs standing for it need its small-strain"):
+        layer_modulus(Material("disc", "foam", {}))

@@ -15,7 +15,6 @@ from vsurgery.errors import InputError, ModelError, UnknownNameError
 from vsurgery.fe.deck import write_deck
 from vsurgery.geometry.collision import signed_distance
 from vsurgery.model.build import ModelSettings, build_model
-from vsurgery.model.materials import CARTILAGE_E
 from vsurgery.model.summary import model_summary
 from vsurgery.plugins.manager import get_plugin_manager
 from vsurgery.plugins.registry import Registry
@@ -85,13 +84,43 @@ def test_no_spring_runs_through_bone(healthy_push_up, dorsal_push_up):
 
 
 def test_springs_carry_nothing_when_slack_and_pull_or_push_as_they_should(healthy_push_up):
+    kinds = {name: r["kind"] for name, r in model_summary(healthy_push_up)["springs"].items()}
     for springs in healthy_push_up.model.springs:
         assert springs.force_at(np.array([0.0]))[0] == 0.0, springs.name
         pulled, pushed = springs.force_at(np.array([0.5, -0.5]))
-        if springs.name.startswith("TFCC"):  # cartilage: compression only
+        if kinds[springs.name].startswith("compression-only"):  # cartilage: the TFCC, STT
             assert pulled == 0.0 and pushed < 0.0
         else:  # ligaments: tension only
             assert pulled > 0.0 and pushed == 0.0, springs.name
+
+
+#: The constrained modulus of Table 1's cartilage, K + 4 mu / 3 = 2 / D1 + 8 C10 / 3, MPa.
+CONSTRAINED_MODULUS = 2 / 0.15 + 8 * 0.28 / 3
+
+
+def test_the_scaphotrapezial_joints_stand_on_springs_of_their_cartilage(healthy_push_up):
+    """The scaphoid's joints with the trapezium and trapezoid are carried by compression
+    springs, not a meshed layer: each spring M A / gap, so the set's stiffness lies between
+    M A over its longest and over its shortest spring (A its patch area), not E A."""
+    summary = model_summary(healthy_push_up)
+    nodes = healthy_push_up.model.nodes
+    for joint in ("scaphoid-trapezium", "scaphoid-trapezoid"):
+        assert summary["joints"][joint] == "springs"
+        other = joint.split("-")[1]
+        layers = {r["name"] for r in summary["cartilage"]}
+        assert not {f"scaphoid-cartilage-{other}", f"{other}-cartilage-scaphoid"} & layers
+        records = {n: r for n, r in summary["springs"].items() if r.get("joint") == joint}
+        assert records
+        for record in records.values():
+            assert record["modulus_MPa"] == pytest.approx(CONSTRAINED_MODULUS)
+        area = sum(r["area_mm2"] for r in records.values())
+        stiffness = sum(r["stiffness_N_per_mm"] for r in records.values())
+        sets = [s for s in healthy_push_up.model.springs if s.name in records]
+        length = np.concatenate(
+            [np.linalg.norm(nodes[s.nodes[:, 1]] - nodes[s.nodes[:, 0]], axis=1) for s in sets]
+        )
+        assert CONSTRAINED_MODULUS * area / length.max() <= stiffness, joint
+        assert stiffness <= CONSTRAINED_MODULUS * area / length.min(), joint
 
 
 def test_a_ligament_spring_set_shares_the_ligament_stiffness(healthy_push_up):
@@ -178,12 +207,12 @@ def test_the_scaphoid_springs_replace_its_cartilage(dorsal_push_up, fca_construc
         assert s.force_at(np.array([0.5]))[0] == 0.0  # compression only
         total += len(s) * -s.force_at(np.array([-1.0]))[0]
 
-    # Independently: each joint's two layers in series (E A / 2t, the layer left facing
-    # the excised scaphoid and its twin), radioscaphoid in series with the two distal
-    # joints in parallel.
+    # Independently: each joint's two layers in series (M A / 2t, the layer left facing
+    # the excised scaphoid and its twin; M = K + 4 mu / 3 of Table 1's cartilage),
+    # radioscaphoid in series with the two distal joints in parallel.
     def joint(bone):
         [layer] = [x for x in construct.cartilage if x.bone == bone and x.facing == "scaphoid"]
-        return CARTILAGE_E * layer.area / (2.0 * layer.mean_thickness)
+        return CONSTRAINED_MODULUS * layer.area / (2.0 * layer.mean_thickness)
 
     expected = 1.0 / (1.0 / joint("radius") + 1.0 / (joint("trapezium") + joint("trapezoid")))
     assert total == pytest.approx(expected, rel=1e-9)
@@ -213,18 +242,19 @@ def test_model_json_says_where_the_cartilage_departs_from_the_study(
     assert records["lunate-cartilage-radius"]["share_fitted_to_the_joint_space"] < 0.5
 
 
-STT = ("scaphoid-trapezium", "scaphoid-trapezoid", "trapezium-trapezoid")
+#: Joints a refinement test names: a contact joint and a tied one.
+REFINED = ("scaphoid-lunate", "trapezium-trapezoid")
 
 
 def test_a_refined_joint_has_its_bone_and_cartilage_meshed_finer(
     healthy_push_up, healthy_construct, coarse_settings
 ):
-    """Refined to 2.5 mm, the scaphotrapezial joints' layers (about 20 mm^2 on the
-    scaphoid, 10 wedges at 5 mm, some with edges over 2.5 mm) stand on no bone face with
-    an edge longer than 2.5 mm and have more wedges covering the same patch, as does the
-    tied trapezium-trapezoid joint when named; the joints of bones not named keep their
-    mesh; model.json says which joints were refined."""
-    settings = replace(coarse_settings, bone_at_joints_mesh_size=2.5, refined_joints=STT)
+    """Refined to 2.5 mm, the scapholunate joint's layers (about 60 mm^2, two dozen wedges
+    at 5 mm, some with edges over 2.5 mm) stand on no bone face with an edge longer than
+    2.5 mm and have more wedges covering the same patch, as does the tied
+    trapezium-trapezoid joint when named; the joints of bones not named keep their mesh;
+    model.json says which joints were refined."""
+    settings = replace(coarse_settings, bone_at_joints_mesh_size=2.5, refined_joints=REFINED)
     registry = Registry(get_plugin_manager(autoload=True))
     refined = build_model(healthy_construct, registry, "push-up", settings=settings)
     coarse = {r["name"]: r for r in model_summary(healthy_push_up)["cartilage"]}
@@ -235,21 +265,23 @@ def test_a_refined_joint_has_its_bone_and_cartilage_meshed_finer(
         bottom = built.model.nodes[wedges.connectivity[:, :3]]  # the face on the bone
         return np.linalg.norm(bottom - np.roll(bottom, 1, axis=1), axis=2).max()
 
+    named = {"scaphoid", "lunate", "trapezium", "trapezoid"}
     for layer in healthy_construct.cartilage:
         name = f"{layer.bone}-cartilage-{layer.facing}"
-        if name not in coarse:  # a joint modelled otherwise (the TFCC: springs)
+        if name not in coarse:  # a joint modelled otherwise (the TFCC, STT: springs)
             assert name not in fine
-        elif layer.joint in STT:
+        elif layer.joint in REFINED:
             assert longest_bottom_edge(refined, name) <= 2.5 + 1e-6, name
-            if layer.area < 30.0:  # the scaphotrapezial ones: a dozen wedges at 5 mm
-                assert fine[name]["wedges"] > coarse[name]["wedges"], name
+            assert fine[name]["wedges"] > coarse[name]["wedges"], name
             # the faces whose centres lie on the patch: finer, more of them reach over its rim
             assert 0.7 * layer.area < fine[name]["area_mm2"] < 1.5 * layer.area, name
-        elif not {layer.bone, layer.facing} & {"scaphoid", "trapezium", "trapezoid"}:
+        elif not {layer.bone, layer.facing} & named:
             assert fine[name]["wedges"] == coarse[name]["wedges"], name
-    stt = [f"{x.bone}-cartilage-{x.facing}" for x in healthy_construct.cartilage if x.joint in STT]
-    assert max(longest_bottom_edge(healthy_push_up, name) for name in stt) > 2.5
-    assert model_summary(refined)["settings"]["refined_joints"] == list(STT)
+    layers = [
+        f"{x.bone}-cartilage-{x.facing}" for x in healthy_construct.cartilage if x.joint in REFINED
+    ]
+    assert max(longest_bottom_edge(healthy_push_up, name) for name in layers) > 2.5
+    assert model_summary(refined)["settings"]["refined_joints"] == list(REFINED)
     with pytest.raises(InputError, match=r"refined joints \['scaphoid-moon'\]"):
         build_model(
             healthy_construct,

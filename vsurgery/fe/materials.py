@@ -57,6 +57,14 @@ def elastic_from_neo_hookean(C10: float, D1: float) -> tuple[float, float]:
     return 9.0 * K * mu / (3.0 * K + mu), (3.0 * K - 2.0 * mu) / (2.0 * (3.0 * K + mu))
 
 
+def constrained_modulus(E: float, nu: float) -> float:
+    """Return the constrained (oedometric) modulus, MPa, of an isotropic solid of Young's
+    modulus `E` (MPa) and Poisson's ratio `nu`: the stress per unit strain of a layer
+    compressed with its sides held, M = E (1 - nu) / ((1 + nu) (1 - 2 nu)) = K + 4 mu / 3."""
+    check_linear_elastic(E, nu)
+    return E * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu))
+
+
 #: Isotropic Hooke's law (E in MPa, nu), the deck's ``*ELASTIC``.
 LINEAR_ELASTIC_MODEL = MaterialModel(
     name=LINEAR_ELASTIC,

@@ -39,7 +39,7 @@ from vsurgery.model.cartilage import assign_faces, mesh_layer, separate
 from vsurgery.model.implants import BOND_MM, ImplantSettings, model_implant, screw_body
 from vsurgery.model.joints import CONTACT, TIE, JointContactSettings, model_joint, treatments
 from vsurgery.model.ligaments import SPRINGS_PER_LIGAMENT, add_ligament
-from vsurgery.model.materials import CARTILAGE_E, MaterialLibrary
+from vsurgery.model.materials import MaterialLibrary
 from vsurgery.model.parts import MeshJob, Refinement, mesh_parts, segment_distances
 
 #: The mesh sizes a model may be built at, mm: below, a wrist has millions of elements;
@@ -278,7 +278,7 @@ def build_model(
     records: dict[str, Any] = {"joints": [], "ligaments": [], "implants": [], "extras": None}
     joints = {j.name: j for j in construct.anatomy.joints}
     for name, treatment in treated.items():
-        record = model_joint(builder, joints[name], treatment, settings.joints, CARTILAGE_E)
+        record = model_joint(builder, joints[name], treatment, settings.joints)
         if record is not None:
             records["joints"].append(record)
     for implant in construct.implants:

@@ -10,7 +10,8 @@ Each joint of the anatomy whose two bones are both still there is modelled one w
 - ``fused``: the two bone surfaces bonded across the joint space (bones fused by surgery:
   the default for a joint inside a `FusedBlock`; their cartilage was removed);
 - ``springs``: compression springs from one bone's joint surface to the other with the
-  stiffness of the cartilage they stand for (E A / gap: a fibrocartilage disc such as the
+  stiffness of the cartilage they stand for (M A / gap, M the cartilage's constrained
+  modulus: `vsurgery.model.materials.layer_modulus`; a fibrocartilage disc such as the
   wrist's TFCC), no cartilage meshed;
 - ``none``: nothing (the bones do not touch in the model).
 
@@ -30,6 +31,7 @@ from scipy.spatial import cKDTree
 
 from vsurgery.errors import ModelError
 from vsurgery.model.builder import ModelBuilder
+from vsurgery.model.materials import layer_modulus
 from vsurgery.model.parts import ON_PATCH_MM
 from vsurgery.surgery.state.ligaments import GRAZE_MM, segment_crossings
 
@@ -93,7 +95,6 @@ def model_joint(
     joint,
     treatment: str,
     settings: JointContactSettings,
-    cartilage_e: float,
 ) -> dict | None:
     """Add the interactions of `joint` as `treatment` says; return what model.json says
     of it (None for ``none``)."""
@@ -138,7 +139,7 @@ def model_joint(
         builder.tie(f"{name}-{treatment}", slave, master, tolerance)
         return {"joint": name, "treatment": treatment, "tie": f"{name}-{treatment}"}
     if treatment == SPRINGS:
-        springs = cartilage_springs(builder, f"{name}-springs", joint, cartilage_e)
+        springs = cartilage_springs(builder, f"{name}-springs", joint)
         return {"joint": name, "treatment": SPRINGS, "springs": springs}
     raise ModelError(f"joint {name}: unknown treatment {treatment!r}; known: {TREATMENTS}")
 
@@ -147,15 +148,15 @@ def cartilage_springs(
     builder: ModelBuilder,
     name: str,
     joint,
-    modulus: float,
     source: str | None = None,
 ) -> str:
     """Add compression-only springs across `joint` from the corner nodes of `source`'s
     joint patch (default: the joint's first bone) to the nearest nodes of the other bone's
-    surface: each of stiffness E A / gap (A the node's share of the patch area, gap its
-    distance across), standing for the cartilage (or disc) of modulus `modulus` MPa that
-    fills the joint space; a node whose spring would cross a third bone gets none. Return
+    surface: each of stiffness M A / gap (A the node's share of the patch area, gap its
+    distance across), standing for the model's cartilage filling the joint space (M its
+    `layer_modulus`, MPa); a node whose spring would cross a third bone gets none. Return
     the spring set's name."""
+    modulus = layer_modulus(builder.materials["cartilage"])
     source = source or joint.bones[0]
     target = joint.other(source)
     faces = joint_faces(builder, joint, source)

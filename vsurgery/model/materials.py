@@ -26,8 +26,14 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
-from vsurgery.errors import InputError
-from vsurgery.fe.materials import LINEAR_ELASTIC, NEO_HOOKEAN, neo_hookean_from_elastic
+from vsurgery.errors import InputError, ModelError
+from vsurgery.fe.materials import (
+    LINEAR_ELASTIC,
+    NEO_HOOKEAN,
+    constrained_modulus,
+    elastic_from_neo_hookean,
+    neo_hookean_from_elastic,
+)
 from vsurgery.fe.model import Material
 
 #: The tissues and implant parts an FE model assigns materials to.
@@ -36,9 +42,6 @@ TISSUES = ("cortical", "cancellous", "cartilage", "plate", "screw")
 #: Cartilage as the study's Eq. 1 gives it: E = 1.64 MPa, nu = 0.2.
 CARTILAGE_EQ1 = dict(zip(("C10", "D1"), neo_hookean_from_elastic(1.64, 0.2), strict=True))
 CARTILAGE_TABLE1 = {"C10": 0.28, "D1": 0.15}
-#: The small-strain Young's modulus the study gives cartilage, MPa: the stiffness of springs
-#: that stand for cartilage (the TFCC, the scaphoid fossa after excision) is E A / t.
-CARTILAGE_E = 1.64
 
 _STUDY: dict[str, tuple[str, dict[str, float]]] = {
     "cortical": (LINEAR_ELASTIC, {"E": 18000.0, "nu": 0.2}),
@@ -125,3 +128,26 @@ class MaterialLibrary:
             tissue: {"name": m.name, "model": m.model, **dict(m.constants)}
             for tissue, m in self.materials.items()
         }
+
+
+def layer_modulus(material: Material) -> float:
+    """Return the modulus, MPa, of the springs that stand for a layer of `material` filling
+    a joint space (the wrist's TFCC, the cartilage of a joint modelled by springs, that of
+    an excised bone's joints): each spring of area A across a gap t is M A / t, with M the
+    material's constrained modulus at small strain. A thin layer pressed between two bones
+    cannot spread sideways, so it is as stiff as its bulk allows, not as its Young's
+    modulus says: 14.1 MPa for the study's Table 1 cartilage (nearly incompressible,
+    nu = 0.48), 8.5 times its E of 1.66 MPa; 1.82 MPa for Eq. 1's (nu = 0.2). The meshed
+    layers of the joints in contact are held so too."""
+    constants = dict(material.constants)
+    if material.model == NEO_HOOKEAN:
+        E, nu = elastic_from_neo_hookean(constants["C10"], constants["D1"])
+    elif material.model == LINEAR_ELASTIC:
+        E, nu = constants["E"], constants["nu"]
+    else:
+        raise ModelError(
+            f"material {material.name!r}: springs standing for it need its small-strain "
+            f"modulus, which vsurgery knows for {LINEAR_ELASTIC} and {NEO_HOOKEAN}, not "
+            f"{material.model}"
+        )
+    return constrained_modulus(E, nu)

@@ -10,6 +10,12 @@ As the reference study models them (Faudot et al., arXiv 2201.11475):
 - the TFCC as compression springs from the ulnar head to the lunate and the triquetrum
   with the stiffness of cartilage (``TFCC-lunate``, ``TFCC-triquetrum``): the ulnocarpal
   cartilage is not meshed;
+- the scaphotrapezial and scaphotrapezoidal joints as such springs too
+  (``scaphoid-trapezium-springs``, ``scaphoid-trapezoid-springs``; the study does not say
+  how it models them): they carry the thumb's load to the scaphoid, and the shipped wrist's
+  bones lie within the joint finder's 3 mm of each other there over only about 25 mm^2, so
+  a meshed layer bears some 2.6 MPa at the full grip on cartilage whose modulus is 1.66 MPa
+  and turns inside out (docs/evaluation.md);
 - the carpometacarpal ligaments (``CMC-mc3``: a dorsal and a palmar link between each
   metacarpal's base and the carpal it is tied to) and the radial collateral ligament
   (``RCL``, radial styloid to scaphoid) as rigid connectors;
@@ -18,7 +24,12 @@ As the reference study models them (Faudot et al., arXiv 2201.11475):
   (``scaphoid-springs-trapezium``, ``scaphoid-springs-trapezoid``), of the total stiffness
   of the cartilage they replace: the radioscaphoid joint in series with the scaphotrapezial
   and scaphotrapezoidal joints in parallel, each joint's two layers in series
-  (k = E A / (t + t'), the excised side's layer as thick as the one left facing it).
+  (k = M A / (t + t'), the excised side's layer as thick as the one left facing it).
+
+Springs that stand for cartilage are as stiff as a layer of it held between two bones:
+M A / t, M its constrained modulus (`vsurgery.model.materials.layer_modulus`: 14.1 MPa for
+the study's Table 1 constants, where E A / t with E = 1.66 MPa would make them 8.5 times
+softer than the meshed layers beside them).
 
 Load cases (N, deg):
 - ``max-grip``: the five metacarpal forces along each one's long axis toward the carpus,
@@ -48,11 +59,13 @@ from vsurgery.model.joints import (
     joint_faces,
     nearest_nodes,
 )
-from vsurgery.model.materials import CARTILAGE_E
+from vsurgery.model.materials import layer_modulus
 from vsurgery_wrist.names import FOREARM, METACARPALS
 
 #: Joints the model ties besides the carpometacarpal ones.
 TIED = ("trapezium-trapezoid", "triquetrum-pisiform")
+#: Joints the model carries on cartilage springs (see the module).
+SPRUNG = ("scaphoid-trapezium", "scaphoid-trapezoid")
 #: Each end of the radius and ulna held within this length of its proximal end, mm.
 FIXED_END_MM = 3.0
 #: The metacarpals' loaded and guided distal ends, mm.
@@ -69,6 +82,8 @@ def treat(joint, construct, **parameters: Any) -> str | None:
         return "tie"
     if joint.kind == "ulnocarpal":
         return "none"  # the TFCC springs stand for it (`extras`)
+    if joint.name in SPRUNG:
+        return "springs"
     return None
 
 
@@ -81,9 +96,7 @@ def extras(builder, **parameters: Any) -> dict[str, Any]:
     for bone in ("lunate", "triquetrum"):
         joint = joints.get(f"ulna-{bone}")
         if joint is not None and {"ulna", bone} <= set(builder.bones):
-            out["TFCC"].append(
-                cartilage_springs(builder, f"TFCC-{bone}", joint, CARTILAGE_E, source="ulna")
-            )
+            out["TFCC"].append(cartilage_springs(builder, f"TFCC-{bone}", joint, source="ulna"))
     for joint in construct.anatomy.joints:
         if joint.kind == "carpometacarpal" and set(joint.bones) <= set(builder.bones):
             out["rigid_ligaments"].append(_cmc_ligament(builder, joint))
@@ -133,6 +146,7 @@ def _scaphoid_springs(builder, joints: Mapping[str, Any]) -> dict[str, Any]:
     fossa = joints.get("radius-scaphoid")
     if fossa is None:
         raise ModelError("the scaphoid springs need the radius-scaphoid joint of the anatomy")
+    modulus = layer_modulus(builder.materials["cartilage"])
 
     def stiffness(joint, bone: str) -> tuple[float, dict[str, float]]:
         layer = next(
@@ -140,10 +154,10 @@ def _scaphoid_springs(builder, joints: Mapping[str, Any]) -> dict[str, Any]:
         )
         if layer is not None:
             area, t = layer.area, layer.mean_thickness
-            return CARTILAGE_E * area / (2.0 * t), {"area_mm2": area, "layers_mm": 2.0 * t}
+            return modulus * area / (2.0 * t), {"area_mm2": area, "layers_mm": 2.0 * t}
         surface = joint.surface(bone)
         gap = float(np.mean(surface.gap))
-        return CARTILAGE_E * surface.area / gap, {"area_mm2": surface.area, "gap_mm": gap}
+        return modulus * surface.area / gap, {"area_mm2": surface.area, "gap_mm": gap}
 
     k_proximal, proximal = stiffness(fossa, "radius")
     distal = {}
