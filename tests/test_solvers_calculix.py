@@ -145,3 +145,65 @@ def test_a_tie_between_unlike_meshes_carries_uniform_stress():
     elongation = solution.displacement[b, 0] - solution.displacement[a, 0]
     np.testing.assert_allclose(solution.connector_forces["link"], [elongation], rtol=1e-4)
     assert elongation == pytest.approx(1.5e-3, rel=5e-2)
+
+
+def gapped_blocks() -> FEModel:
+    """A C3D10 block (1 mm cube, 2 x 2 x 2 cells) held at x = 0, and a wider one (1.2 mm
+    across y, 3 x 3 x 3 cells) tied to it across a 0.3 mm gap, pulled at its far end by
+    1 MPa and pushed across by 0.2 MPa: the wider block's rim nodes lie 0.1 mm beside the
+    master face, 0.3 mm from it."""
+    from vsurgery.fe.elements import ELEMENT_TYPES
+    from vsurgery.fe.meshes import faces_where
+    from vsurgery.fe.model import Pressure, Surface, Tie
+
+    lower, lower_conn = box((1, 1, 1), (2, 2, 2), "C3D10")
+    upper, upper_conn = box((1, 1.2, 1), (3, 3, 3), "C3D10", origin=(1.3, -0.1, 0))
+    nodes = np.concatenate([lower, upper])
+    conns = (lower_conn, upper_conn + len(lower))
+    offsets = (0, len(lower_conn))
+
+    def surface(name, b, where):
+        e, f = faces_where(nodes, conns[b], ELEMENT_TYPES["C3D10"], where)
+        return Surface(name, e + offsets[b], f)
+
+    return FEModel(
+        nodes=nodes,
+        blocks=(
+            ElementBlock("lower", "C3D10", conns[0]),
+            ElementBlock("upper", "C3D10", conns[1], ids=np.arange(len(upper_conn)) + 1000),
+        ),
+        materials=(Material.linear_elastic("m", 1000.0, 0.3),),
+        sections=(Section("lower", "m"), Section("upper", "m")),
+        node_sets=(NodeSet("x0", np.flatnonzero(np.isclose(nodes[:, 0], 0))),),
+        surfaces=(
+            surface("lower-end", 0, lambda p: np.isclose(p[:, 0], 1.0)),
+            surface("upper-start", 1, lambda p: np.isclose(p[:, 0], 1.3)),
+            surface("upper-end", 1, lambda p: np.isclose(p[:, 0], 2.3)),
+            surface("upper-side", 1, lambda p: np.isclose(p[:, 1], -0.1)),
+        ),
+        ties=(Tie("glue", "upper-start", "lower-end", tolerance=0.5),),
+        steps=(
+            Step(
+                boundaries=(Boundary("x0"),),
+                pressures=(Pressure("upper-end", -1.0), Pressure("upper-side", 0.2)),
+            ),
+        ),
+    )
+
+
+@needs_ccx
+def test_ccx_binds_a_tie_as_the_embedded_solver_does():
+    """ccx's own *TIE leaves untied the slave nodes whose projection misses the master
+    face; vsurgery writes a tie as the equations the embedded solver binds it by, so the
+    two solve one model: the same displacements to 1e-6 of the largest."""
+    from vsurgery.solvers.calculix.solver import tied_by_equations
+    from vsurgery.solvers.embedded.solver import solve
+
+    model = gapped_blocks()
+    deck = write_deck(tied_by_equations(model))
+    assert "*TIE" not in deck and deck.count("*EQUATION") > 0
+    ours = solve(model).displacement
+    theirs = calculix.solve(model).displacement
+    scale = np.abs(ours).max()
+    assert scale > 1e-3
+    np.testing.assert_allclose(theirs, ours, atol=1e-6 * scale)

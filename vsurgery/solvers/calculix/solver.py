@@ -17,6 +17,7 @@ import subprocess
 import tempfile
 import time
 from collections.abc import Iterator
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -25,7 +26,7 @@ import numpy as np
 from vsurgery.errors import SolverError
 from vsurgery.fe.deck import write_deck
 from vsurgery.fe.materials import material_models
-from vsurgery.fe.model import FEModel
+from vsurgery.fe.model import Equation, FEModel
 from vsurgery.plugins.types import MaterialModel
 from vsurgery.solvers.calculix import NAME, results
 from vsurgery.solvers.solution import (
@@ -122,7 +123,7 @@ def _solve_in(
     model: FEModel, laws: dict[str, MaterialModel], program: str, folder: Path, timeout: float
 ) -> Solution:
     started = time.perf_counter()
-    (folder / "job.inp").write_text(write_deck(model, laws))
+    (folder / "job.inp").write_text(write_deck(tied_by_equations(model), laws))
     env = dict(os.environ)
     env.setdefault("OMP_NUM_THREADS", "1")
     env["CCX_NPROC_STIFFNESS"] = env["OMP_NUM_THREADS"]
@@ -142,6 +143,46 @@ def _solve_in(
     increments = results.read_sta(folder / "job.sta")
     _raise_on_failure(run, increments, model)
     return _solution(model, folder, increments, elapsed, _version_of(program))
+
+
+def tied_by_equations(model: FEModel) -> FEModel:
+    """Return `model` with its ties as the *EQUATION constraints the embedded solver binds
+    them by (`vsurgery.solvers.embedded.compiled.tie_constraints`): each slave node's
+    displacement the master face's shape functions at its projection. ccx's own *TIE
+    leaves untied the slave nodes whose normal projection misses every master face (168
+    rim nodes on the coarse dorsal wrist deck), which the embedded solver binds. A model
+    whose tied nodes carry a boundary condition or a local frame keeps its *TIE cards
+    (an equation's components would be the frame's, and its dependent one cannot be held)."""
+    if not model.ties:
+        return model
+    from vsurgery.solvers.embedded.compiled import tie_constraints
+
+    retained, node_T, slaves = tie_constraints(model)
+    held = np.zeros(model.n_nodes, dtype=bool)
+    for step in model.steps:
+        for boundary in step.boundaries:
+            held[model.node_set(boundary.nodes)] = True
+    for transform in model.transforms:
+        held[model.node_set(transform.nodes)] = True
+    tied = np.flatnonzero(slaves)
+    masters = np.unique(retained[node_T[tied].indices])
+    if held[tied].any() or held[masters].any():
+        return model
+    equations = []
+    for node in tied:
+        row = node_T[node]
+        keep = np.abs(row.data) > 1e-12
+        others, weights = retained[row.indices[keep]], row.data[keep]
+        for axis in range(3):
+            equations.append(
+                Equation(
+                    f"tie-{model.node_ids[node]}-{axis + 1}",
+                    np.concatenate([[node], others]),
+                    np.full(len(others) + 1, axis),
+                    np.concatenate([[1.0], -weights]),
+                )
+            )
+    return replace(model, ties=(), equations=(*model.equations, *equations))
 
 
 def _raise_on_failure(run, increments, model: FEModel) -> None:

@@ -410,6 +410,16 @@ def _contacts(
     return pairs
 
 
+def tie_constraints(model: FEModel) -> tuple[np.ndarray, sp.csr_matrix, np.ndarray]:
+    """Return (retained (r,), node_T (n, r), slaves (n,) bool): how the solver binds the
+    model's tied slave nodes to their master faces, u = node_T u[retained] (`_ties`, at the
+    nodes as it adjusts them). The CalculiX back end writes the same as *EQUATION, so
+    that both solvers solve one model."""
+    nodes, _ = _adjusted_nodes(model, lambda _: None)
+    retained, node_T, _, slaves = _ties(model, nodes, lambda _: None)
+    return retained, node_T, slaves
+
+
 def _ties(model: FEModel, nodes: np.ndarray, say):
     """Return (retained (r,), node_T (n, r), T (3 n, 3 r) or None, slaves (n,) bool):
     u = T q over the retained nodes, eliminating tied slaves."""
