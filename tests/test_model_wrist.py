@@ -166,6 +166,22 @@ def test_a_push_up_with_guided_metacarpals_holds_the_hand_as_the_grip_does(
         coarse_model(healthy_construct, "push-up", metacarpals="held")
 
 
+def test_a_push_up_with_sliding_metacarpals_holds_them_only_across_the_push(
+    coarse_model, healthy_construct
+):
+    # The hand cannot turn about the radiocarpal joint, but its supports carry nothing
+    # along the push: each metacarpal's distal end moves only along it.
+    built = coarse_model(healthy_construct, "push-up", metacarpals="sliding")
+    step = built.model.steps[0]
+    push = np.sum([load.forces.sum(axis=0) for load in step.loads], axis=0)
+    assert np.linalg.norm(push) == pytest.approx(200.0, abs=0.1)
+    frames = {t.nodes: t for t in built.model.transforms}
+    for mc in ("mc1", "mc2", "mc3", "mc4", "mc5"):
+        assert np.allclose(frames[f"{mc}-distal-end"].axes[0], push / np.linalg.norm(push))
+    held = {b.nodes: b for b in step.boundaries}
+    assert held["mc1-distal-end"].axes == (1, 2)  # the frame's y' and z'
+
+
 def test_max_grip_pushes_each_metacarpal_along_its_axis_which_it_slides_on(
     coarse_model, healthy_construct
 ):

@@ -3,8 +3,8 @@ a re-run, a failing run reported beside the others, and the report's numbers and
 checked against physics (equilibrium, load shares that sum to 100%, implant peaks).
 
 One wrist is solved (the dorsal construct under max grip at the demo mesh). That solve
-takes 36 minutes on 2 cores today (12 increments, 86 Newton iterations, most of the time in
-SuperLU factorisations: docs/evaluation.md), beyond the suite's 15-minute budget: the
+takes about 15 minutes on 2 cores today (11 increments, 52 Newton iterations, most of the
+time in SuperLU factorisations: docs/evaluation.md), the suite's whole budget: the
 module runs when VSURGERY_STUDY_TESTS=1
 (`VSURGERY_STUDY_TESTS=1 ./run.sh test tests/test_study_run.py`). The whole fca study is
 the README's main command."""
@@ -30,7 +30,7 @@ from vsurgery.report.viewer import MAX_TRIANGLES
 
 pytestmark = pytest.mark.skipif(
     os.environ.get("VSURGERY_STUDY_TESTS") != "1",
-    reason="a wrist solve of 36 minutes: set VSURGERY_STUDY_TESTS=1 to run it",
+    reason="a wrist solve of 15 minutes: set VSURGERY_STUDY_TESTS=1 to run it",
 )
 
 STUDIES = Path(__file__).parents[1] / "plugins" / "wrist" / "vsurgery_wrist" / "studies" / "fca"
