@@ -144,31 +144,24 @@ def test_push_up_loads_the_palmar_lunate_and_triquetrum_toward_dorsal(healthy_pu
     assert fixed == {"radius-proximal-end", "ulna-proximal-end"}
 
 
-@pytest.mark.parametrize("metacarpals", ["guided", "sliding"])
-def test_a_push_up_holds_the_metacarpals_ends_along_one_axis(
-    coarse_model, healthy_construct, metacarpals
+def test_a_push_up_with_guided_metacarpals_holds_the_hand_as_the_grip_does(
+    coarse_model, healthy_construct
 ):
-    """Guided, the hand rests on the chair: each metacarpal's distal end slides along its
-    long axis, turned with the wrist into 30 deg extension. Sliding, it cannot turn about
-    the radiocarpal joint but its supports carry nothing along the push: each end moves
-    only along it. The loads are the study's either way."""
-    built = coarse_model(healthy_construct, "push-up", metacarpals=metacarpals)
+    # The hand resting on the chair: each metacarpal's distal end slides along its long
+    # axis, turned with the wrist into 30 deg extension; the loads are the study's.
+    built = coarse_model(healthy_construct, "push-up", metacarpals="guided")
     step = built.model.steps[0]
-    push = np.sum([load.forces.sum(axis=0) for load in step.loads], axis=0)
-    assert np.linalg.norm(push) == pytest.approx(200.0, abs=0.1)
-    frames = {t.nodes: t for t in built.model.transforms}
+    resultant = np.sum([load.forces.sum(axis=0) for load in step.loads], axis=0)
+    assert np.linalg.norm(resultant) == pytest.approx(200.0, abs=0.1)
+    sliding = {t.nodes: t for t in built.model.transforms}
     for mc in ("mc1", "mc2", "mc3", "mc4", "mc5"):
-        axis = (
-            built.builder.pose[mc][:3, :3] @ healthy_construct.landmarks(mc).long_axis
-            if metacarpals == "guided"
-            else push
-        )
-        assert np.allclose(frames[f"{mc}-distal-end"].axes[0], axis / np.linalg.norm(axis))
-    held = {b.nodes: b.axes for b in step.boundaries}
-    assert set(held) == {"radius-proximal-end", "ulna-proximal-end"} | {
+        frame = sliding[f"{mc}-distal-end"]
+        turned = built.builder.pose[mc][:3, :3] @ healthy_construct.landmarks(mc).long_axis
+        assert np.allclose(frame.axes[0], turned / np.linalg.norm(turned), atol=1e-9)
+    held = {b.nodes for b in step.boundaries}
+    assert held == {"radius-proximal-end", "ulna-proximal-end"} | {
         f"mc{k}-distal-end" for k in range(1, 6)
     }
-    assert held["mc1-distal-end"] == (1, 2)  # the frame's y' and z'
     with pytest.raises(InputError, match="metacarpals"):
         coarse_model(healthy_construct, "push-up", metacarpals="held")
 

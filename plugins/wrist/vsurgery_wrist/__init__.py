@@ -121,12 +121,10 @@ def vsurgery_load_cases() -> Iterator[LoadCase]:
                 name="metacarpals",
                 type=str,
                 default="free",
-                choices=("free", "guided", "sliding"),
-                description="the metacarpals' distal ends free (the study's), guided along "
-                "their long axes, as in the grip (the hand resting on the chair), or sliding "
-                "along the push and held across it (the hand cannot turn; the forearm takes "
-                "the whole push): free, the hand is held by nothing but the carpus's joints "
-                "and ligaments",
+                choices=("free", "guided"),
+                description="the metacarpals' distal ends free (the study's) or guided along "
+                "their long axes, as in the grip (the hand resting on the chair): free, the "
+                "hand is held by nothing but the carpus's joints and ligaments",
             ),
         ),
         apply=lazy("vsurgery_wrist.model:apply_push_up"),

@@ -39,12 +39,9 @@ Load cases (N, deg):
   joint, 100 N on the palmar surface of the lunate and of the triquetrum toward dorsal (the
   carpus's dorsal direction, after the extension), the proximal radius and ulna fixed; the
   metacarpals free (the study's), or with ``metacarpals = "guided"`` each one's distal end
-  moving only along its long axis, as in the grip (the hand resting on the chair), or with
-  ``metacarpals = "sliding"`` each one's distal end moving only along the push, held
-  across it: the hand cannot turn about the radiocarpal joint, yet none of the push goes
-  to the metacarpals (their supports carry no force along it), so the forearm takes all of
-  it, as in the study. Free, the hand is held by nothing but the radiocarpal contact, the
-  ligaments and the TFCC, and a static solve does not settle (docs/evaluation.md).
+  moving only along its long axis, as in the grip (the hand resting on the chair). Free,
+  the hand is held by nothing but the radiocarpal contact, the ligaments and the TFCC, and
+  a static solve does not settle (docs/evaluation.md).
 """
 
 from __future__ import annotations
@@ -250,17 +247,11 @@ def apply_push_up(
     metacarpals: str = "free",
 ) -> None:
     """Push-up from a chair (see the module); `metacarpals` ``guided``: each metacarpal's
-    distal end moves only along its long axis, as in the grip; ``sliding``: only along the
-    push, held across it."""
+    distal end moves only along its long axis, as in the grip."""
     _fix_forearm(builder)
-    dorsal = builder.direction("lunate", "dorsal")
     if metacarpals == "guided":
         _guide_metacarpals(builder, "push-up")
-    elif metacarpals == "sliding":
-        for mc in METACARPALS:
-            if mc not in builder.bones:
-                raise ModelError(f"push-up holds {mc}, which the construct does not have")
-            builder.slide(builder.end_nodes(mc, "distal", LOADED_END_MM), dorsal)
+    dorsal = builder.direction("lunate", "dorsal")
     for bone, force in (("lunate", lunate_force), ("triquetrum", triquetrum_force)):
         if bone not in builder.bones:
             raise ModelError(f"push-up loads the {bone}, which the construct does not have")
