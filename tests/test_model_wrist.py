@@ -242,17 +242,17 @@ def test_model_json_says_where_the_cartilage_departs_from_the_study(
     assert records["lunate-cartilage-radius"]["share_fitted_to_the_joint_space"] < 0.5
 
 
-#: Joints a refinement test names: a contact joint and a tied one.
-REFINED = ("scaphoid-lunate", "trapezium-trapezoid")
+#: Joints a refinement test names: a contact joint and a tied one, of three small bones.
+REFINED = ("lunate-triquetrum", "triquetrum-pisiform")
 
 
 def test_a_refined_joint_has_its_bone_and_cartilage_meshed_finer(
     healthy_push_up, healthy_construct, coarse_settings
 ):
-    """Refined to 2.5 mm, the scapholunate joint's layers (about 60 mm^2, two dozen wedges
-    at 5 mm, some with edges over 2.5 mm) stand on no bone face with an edge longer than
-    2.5 mm and have more wedges covering the same patch, as does the tied
-    trapezium-trapezoid joint when named; the joints of bones not named keep their mesh;
+    """Refined to 2.5 mm, the lunotriquetral joint's layers (about 55 mm^2, two dozen
+    wedges at 5 mm, some with edges over 2.5 mm) stand on no bone face with an edge longer
+    than 2.5 mm and have more wedges covering the same patch, as does the tied
+    triquetrum-pisiform joint when named; the joints of bones not named keep their mesh;
     model.json says which joints were refined."""
     settings = replace(coarse_settings, bone_at_joints_mesh_size=2.5, refined_joints=REFINED)
     registry = Registry(get_plugin_manager(autoload=True))
@@ -265,7 +265,7 @@ def test_a_refined_joint_has_its_bone_and_cartilage_meshed_finer(
         bottom = built.model.nodes[wedges.connectivity[:, :3]]  # the face on the bone
         return np.linalg.norm(bottom - np.roll(bottom, 1, axis=1), axis=2).max()
 
-    named = {"scaphoid", "lunate", "trapezium", "trapezoid"}
+    named = {"lunate", "triquetrum", "pisiform"}
     for layer in healthy_construct.cartilage:
         name = f"{layer.bone}-cartilage-{layer.facing}"
         if name not in coarse:  # a joint modelled otherwise (the TFCC, STT: springs)
