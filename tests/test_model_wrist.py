@@ -104,10 +104,10 @@ def test_the_scaphotrapezial_joints_stand_on_springs_of_their_cartilage(healthy_
     M A over its longest and over its shortest spring (A its patch area), not E A."""
     summary = model_summary(healthy_push_up)
     nodes = healthy_push_up.model.nodes
+    layers = {r["name"] for r in summary["cartilage"]}
     for joint in ("scaphoid-trapezium", "scaphoid-trapezoid"):
         assert summary["joints"][joint] == "springs"
         other = joint.split("-")[1]
-        layers = {r["name"] for r in summary["cartilage"]}
         assert not {f"scaphoid-cartilage-{other}", f"{other}-cartilage-scaphoid"} & layers
         records = {n: r for n, r in summary["springs"].items() if r.get("joint") == joint}
         assert records
@@ -265,7 +265,7 @@ def test_a_refined_joint_has_its_bone_and_cartilage_meshed_finer(
         bottom = built.model.nodes[wedges.connectivity[:, :3]]  # the face on the bone
         return np.linalg.norm(bottom - np.roll(bottom, 1, axis=1), axis=2).max()
 
-    named = {"lunate", "triquetrum", "pisiform"}
+    named = {bone for joint in REFINED for bone in joint.split("-")}
     for layer in healthy_construct.cartilage:
         name = f"{layer.bone}-cartilage-{layer.facing}"
         if name not in coarse:  # a joint modelled otherwise (the TFCC, STT: springs)

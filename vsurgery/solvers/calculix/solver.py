@@ -165,14 +165,14 @@ def tied_by_equations(model: FEModel) -> FEModel:
     for transform in model.transforms:
         held[model.node_set(transform.nodes)] = True
     tied = np.flatnonzero(slaves)
-    masters = np.unique(retained[node_T[tied].indices])
-    if held[tied].any() or held[masters].any():
+    rows = node_T[tied]  # each tied node's master nodes (columns) and weights
+    rows.data[np.abs(rows.data) <= 1e-12] = 0.0
+    rows.eliminate_zeros()
+    if held[tied].any() or held[retained[rows.indices]].any():
         return model
     equations = []
-    for node in tied:
-        row = node_T[node]
-        keep = np.abs(row.data) > 1e-12
-        others, weights = retained[row.indices[keep]], row.data[keep]
+    for node, start, end in zip(tied, rows.indptr[:-1], rows.indptr[1:], strict=True):
+        others, weights = retained[rows.indices[start:end]], rows.data[start:end]
         for axis in range(3):
             equations.append(
                 Equation(
