@@ -191,6 +191,28 @@ def test_max_grip_pushes_each_metacarpal_along_its_axis_which_it_slides_on(
     assert write_deck(model).count("*TRANSFORM, NSET=") == 5
 
 
+def test_a_load_scale_scales_every_force_and_nothing_else(
+    coarse_model, coarse_settings, healthy_construct
+):
+    full = coarse_model(healthy_construct, "max-grip")
+    registry = Registry(get_plugin_manager(autoload=True))
+    settings = replace(coarse_settings, load_scale=0.1)
+    tenth = build_model(healthy_construct, registry, "max-grip", None, settings)
+    step, scaled = full.model.steps[0], tenth.model.steps[0]
+    assert [x.name for x in scaled.loads] == [x.name for x in step.loads]
+    for load, less in zip(step.loads, scaled.loads, strict=True):
+        np.testing.assert_array_equal(less.nodes, load.nodes)
+        np.testing.assert_allclose(less.forces, 0.1 * load.forces, rtol=1e-12)
+    # the first metacarpal's 112.8 N (the study's table, halved) becomes 11.28 N
+    [mc1] = [x for x in scaled.loads if x.name == "mc1-grip"]
+    assert np.linalg.norm(mc1.forces.sum(axis=0)) == pytest.approx(11.28, abs=0.01)
+    assert scaled.boundaries == step.boundaries
+    assert tenth.model.n_nodes == full.model.n_nodes
+    assert model_summary(tenth)["settings"]["load_scale"] == 0.1
+    with pytest.raises(InputError, match="load scale 0: expected more than 0 and at most 10"):
+        replace(coarse_settings, load_scale=0)
+
+
 def test_after_fca_the_scaphoid_ligaments_are_gone_and_rsc_and_lrl_stay(dorsal_push_up):
     names = {s.name for s in dorsal_push_up.model.springs}
     scaphoid_ligaments = {"RSL", "SLIL-d", "SLIL-p", "STT", "SC"}
@@ -442,6 +464,8 @@ def test_the_cli_refuses_bad_input_and_writes_nothing(tmp_path, capsys):
     args = ["model", "wrist", "--load-case", "push-up", "--out", str(out)]
     assert main([*args, "--bone-near-screws-mesh-size", "0.1"]) == 2
     assert "bone near screws mesh size 0.1 mm is outside" in capsys.readouterr().err
+    assert main([*args, "--load-scale", "nan"]) == 2
+    assert "load scale nan: expected more than 0" in capsys.readouterr().err
     refine = ["--mesh-size", "5", "--bone-at-joints-mesh-size", "2.5"]
     assert main([*args, *refine, "--refine-joint", "scaphoid-moon"]) == 2
     err = capsys.readouterr().err

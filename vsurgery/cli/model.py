@@ -110,6 +110,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "99th percentile, or none",
     )
     parser.add_argument(
+        "--load-scale",
+        type=float,
+        default=1.0,
+        metavar="F",
+        help="every force of the load case times F (default 1; 0.1: a tenth of it, which "
+        "CalculiX solves where the whole grip it does not; 0.001: what a solver carries at "
+        "rest)",
+    )
+    parser.add_argument(
         "--parameter",
         "-p",
         action="append",
@@ -185,6 +194,7 @@ def run(args: argparse.Namespace) -> int:
         refined_joints=args.refine_joint,
         envelope=args.envelope,
         materials=MaterialLibrary.study(args.cartilage_material),
+        load_scale=args.load_scale,
     )
     registry = registry_from(args)
     parameters = parse_parameters(args.parameter)

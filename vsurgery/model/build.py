@@ -18,7 +18,7 @@ The stages, each named in `BuiltModel.seconds`:
    model adds;
 5. *ligaments*: springs over the bones (`vsurgery.model.ligaments`);
 6. *load*: the load case's boundary conditions and loads, named by bones, landmarks, axes
-   and patches (`ModelBuilder`);
+   and patches (`ModelBuilder`), each force times `ModelSettings.load_scale`;
 7. *check*: element quality of every part (`vsurgery.model.quality`).
 """
 
@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -71,6 +71,9 @@ STABILISATION = 2.5e-7
 #: force turning on and off), some 1e-6 of the applied load; CalculiX's default is 5e-3 of
 #: the mean nodal force.
 FORCE_TOLERANCE = 1e-3
+#: The largest `ModelSettings.load_scale`: ten times a load case is far beyond what the
+#: tissues' constants were measured for.
+LOAD_SCALE_MAX = 10.0
 
 
 @dataclass(frozen=True)
@@ -106,6 +109,9 @@ class ModelSettings:
     joint_model : the name of the `JointModel` plugin to use; "auto" takes the one whose
         region is the anatomy's (none found: the defaults alone), "none" none
     workers : processes meshing bodies side by side (None: one per core, at most 2)
+    load_scale : every force of the load case times this (1: the load case as given; a
+        tenth is a model CalculiX solves where the whole grip it does not; a thousandth
+        shows what a solver carries at rest, docs/calculix-crosscheck.md)
     """
 
     mesh_size: float = 1.8
@@ -122,6 +128,7 @@ class ModelSettings:
     implants: ImplantSettings = field(default_factory=ImplantSettings)
     joint_model: str = "auto"
     workers: int | None = None
+    load_scale: float = 1.0
 
     def __post_init__(self) -> None:
         lo, hi = MESH_SIZE_RANGE
@@ -155,6 +162,11 @@ class ModelSettings:
             raise InputError(f"cartilage rows {self.cartilage_rows}: expected 1 to 6")
         if not 1 <= self.springs_per_ligament <= 20:
             raise InputError(f"springs per ligament {self.springs_per_ligament}: expected 1 to 20")
+        if not 0 < self.load_scale <= LOAD_SCALE_MAX:
+            raise InputError(
+                f"load scale {self.load_scale!r}: expected more than 0 and at most "
+                f"{LOAD_SCALE_MAX:g}"
+            )
 
     def to_dict(self) -> dict[str, Any]:
         """Return the settings as plain data (for model.json)."""
@@ -171,6 +183,7 @@ class ModelSettings:
             "joints": self.joints.__dict__,
             "implants": self.implants.__dict__,
             "joint_model": self.joint_model,
+            "load_scale": self.load_scale,
         }
 
 
@@ -298,6 +311,9 @@ def build_model(
     lap("ligaments")
 
     case.apply(builder, **values)
+    builder.loads = [
+        replace(load, forces=load.forces * settings.load_scale) for load in builder.loads
+    ]
     if not builder.boundaries:
         raise ModelError(f"load case {load_case!r} holds nothing: the model would float")
     step = Step(
