@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from vsurgery.report.crosscheck import compare, markdown, read_solve
+from vsurgery.report.crosscheck import compare, from_rest, markdown, read_solve
 
 
 def solve(radius: float, joint: list[float], peak: float, share: float) -> dict:
@@ -55,3 +55,22 @@ def test_each_quantity_is_judged_by_its_own_tolerance(tmp_path):
     for name, data in ccx.items():
         (tmp_path / f"{name}.json").write_text(json.dumps(data))
     assert read_solve(tmp_path) == ccx
+
+
+def test_a_solve_that_carries_load_at_rest_is_compared_by_what_the_load_adds():
+    embedded = solve(200.0, [0.0, 200.0, 0.0], 110.0, 80.0)
+    # ccx presses the radius by 4 N and the lunate onto it by 5 N before any load; at rest
+    # its reactions balance (the forearm pushed apart), the load adds what the embedded has
+    loaded = solve(204.0, [0.0, 205.0, 0.0], 140.0, 82.0)
+    loaded["solution"]["reactions"]["ulna"] = [0.0, 46.0, 0.0]
+    rest = solve(4.0, [0.0, 5.0, 0.0], 30.0, 0.0)
+    rest["solution"]["reactions"]["ulna"] = [0.0, -4.0, 0.0]
+    raw = {(r.quantity, r.subject): r for r in compare(embedded, loaded)}
+    assert raw[("reaction", "ulna")].relative == pytest.approx(4.0 / 50.0)
+    rows = {(r.quantity, r.subject): r for r in compare(embedded, from_rest(loaded, rest))}
+    assert rows[("reaction", "radius")].second == pytest.approx(200.0)
+    assert rows[("reaction", "ulna")].relative == pytest.approx(0.0, abs=1e-12)
+    assert rows[("joint force", "lunate-radius")].relative == pytest.approx(0.0, abs=1e-12)
+    # the hamate-pisiform joint carries its 0.1 N at rest too: the load adds nothing to it
+    assert rows[("joint force", "hamate-pisiform")].second == 0.0
+    assert {q for q, _ in rows} == {"reaction", "joint force"}

@@ -14,6 +14,11 @@ Each solve is read from the folder `vsurgery model ... --solve` wrote (`solution
 A vector's difference is |a - b| over the larger of |a|, |b| and `FLOOR` times the applied
 load: a joint that carries 1 N of a 250 N grip is not judged by how its 1 N differs, but
 still counts if it differs by more than 5 % of the floor.
+
+A solver that carries load before any is applied is compared by what the load adds
+(`from_rest`): CalculiX 2.20 takes a slave surface that starts inside a curved master as
+load, at a clearance of 0 or adjusted alike, and so presses a plate seated in a coarse
+bone onto it at rest (docs/calculix-crosscheck.md).
 """
 
 from __future__ import annotations
@@ -84,6 +89,36 @@ def compare(first: Mapping[str, Any], second: Mapping[str, Any]) -> list[Differe
                 )
             )
     return rows
+
+
+def from_rest(solve: Mapping[str, Any], rest: Mapping[str, Any]) -> dict[str, Any]:
+    """Return `solve` (`read_solve`) less `rest`, the same model solved at a vanishing load
+    (`ModelSettings.load_scale` a thousandth of the solve's): the reactions and joint
+    forces the load adds to what the solver carries at rest, as a solve `compare` reads.
+    The implant's peaks (von Mises stresses, which do not add) and the load shares are
+    left out. At a thousandth, the difference leaves 0.1 % of the load's own response
+    out, far within the tolerances."""
+
+    def less(now: Mapping[str, Any], before: Mapping[str, Any]) -> dict[str, list[float]]:
+        return {
+            name: (np.asarray(value, dtype=float) - np.asarray(before[name], dtype=float)).tolist()
+            for name, value in now.items()
+        }
+
+    joints, rest_joints = solve["evaluation"]["joint_forces"], rest["evaluation"]["joint_forces"]
+    forces = less(
+        {k: v["force_N"] for k, v in joints.items()},
+        {k: v["force_N"] for k, v in rest_joints.items()},
+    )
+    return {
+        "solution": {
+            "reactions": less(solve["solution"]["reactions"], rest["solution"]["reactions"])
+        },
+        "evaluation": {
+            "joint_forces": {k: {"force_N": v} for k, v in forces.items()},
+            "load_share": {},
+        },
+    }
 
 
 def _applied(solve: Mapping[str, Any]) -> np.ndarray:
