@@ -1,6 +1,7 @@
 """A contact pair's clearance (``*CLEARANCE``): surfaces that start touching wherever they
 face each other, without moving a node, read and written as CalculiX does and solved
-alike by both solvers."""
+alike by both solvers where they start apart; where they start overlapping, CalculiX
+2.20 takes the overlap as load."""
 
 import re
 from pathlib import Path
@@ -10,6 +11,21 @@ import pytest
 
 from vsurgery.errors import ModelError
 from vsurgery.fe.deck import parse_deck, write_deck
+from vsurgery.fe.elements import ELEMENT_TYPES
+from vsurgery.fe.meshes import box, faces_where
+from vsurgery.fe.model import (
+    Boundary,
+    ContactPair,
+    ElementBlock,
+    FEModel,
+    Interaction,
+    Material,
+    NodeSet,
+    Pressure,
+    Section,
+    Step,
+    Surface,
+)
 from vsurgery.solvers import calculix
 from vsurgery.solvers.embedded.solver import solve
 
@@ -81,3 +97,77 @@ def test_both_solvers_agree_on_a_closed_punch(closed):
     np.testing.assert_allclose(embedded.reactions["PTOP"], ccx.reactions["PTOP"], atol=0.5)
     scale = np.abs(ccx.displacement).max()
     assert np.abs(embedded.displacement - ccx.displacement).max() <= 0.01 * scale
+
+
+def bowl(overlap: float, radius: float = 5.0, side: float = 4.0, t: float = 1.0) -> FEModel:
+    """Two C3D10 shells of a cylinder (`radius` mm to the lower's top, `side` mm square,
+    `t` mm thick, non-matching meshes), the upper one's bottom `overlap` mm inside the
+    lower's top (negative: that far apart) and in contact with it at a clearance of 0;
+    the lower held at its base, the upper's top held across and pressed by 1e-6 MPa."""
+    lower, lower_conn = box((side, side, t), (2, 2, 1), "C3D10")
+    upper, upper_conn = box((side, side, t), (3, 3, 1), "C3D10", origin=(0, 0, t))
+    flat = np.concatenate([lower, upper])
+    conns = (lower_conn, upper_conn + len(lower))
+    x, y, z = flat.T
+    r = radius - z  # the cylinder's axis at height `radius` above the base's middle
+    r[len(lower) :] += overlap
+    angle = (x - side / 2) / radius
+    nodes = np.column_stack([r * np.sin(angle), y, radius - r * np.cos(angle)])
+
+    def surface(name: str, layer: int, height: float) -> Surface:
+        elements, faces = faces_where(
+            flat, conns[layer], ELEMENT_TYPES["C3D10"], lambda p: np.isclose(p[:, 2], height)
+        )
+        return Surface(name, elements + (0, len(lower_conn))[layer], faces)
+
+    return FEModel(
+        nodes=nodes,
+        blocks=(
+            ElementBlock("lower", "C3D10", conns[0]),
+            ElementBlock("upper", "C3D10", conns[1], ids=np.arange(len(upper_conn)) + 1000),
+        ),
+        materials=(Material.linear_elastic("gel", 10.0, 0.3),),
+        sections=(Section("lower", "gel"), Section("upper", "gel")),
+        node_sets=(
+            NodeSet("base", np.flatnonzero(np.isclose(z, 0.0))),
+            NodeSet("top", np.flatnonzero(np.isclose(z, 2 * t))),
+        ),
+        surfaces=(
+            surface("lower-top", 0, t),
+            surface("upper-bottom", 1, t),
+            surface("upper-top", 1, 2 * t),
+        ),
+        interactions=(Interaction("seat-behaviour", 50.0, 0.0),),
+        contacts=(
+            ContactPair("seat", "upper-bottom", "lower-top", "seat-behaviour", clearance=0.0),
+        ),
+        steps=(
+            Step(
+                nlgeom=True,
+                boundaries=(Boundary("base"), Boundary("top", (0, 1))),
+                pressures=(Pressure("upper-top", 1e-6),),
+            ),
+        ),
+    )
+
+
+@pytest.mark.skipif(calculix.find_ccx() is None, reason="ccx is not installed")
+def test_ccx_takes_an_overlap_at_a_clearance_of_0_as_load():
+    """Measured with ccx 2.20: a curved shell set 0.1 mm into another at a clearance of 0
+    is pushed out by 0.0997 mm, as if the overlap were load (with C3D8, C3D15 and C3D20
+    alike; ``ADJUST`` does the same), where the embedded solver starts it touching,
+    unloaded, and it stays. Started 0.1 mm apart, both keep it within 1 % of the gap of
+    where it is (ccx moves it 0.9 um, the embedded solver 0.3 nm). So ccx
+    presses a plate seated in a coarse bone onto it at rest, and the wrist's cross-check
+    compares what the load adds to ccx's state at rest
+    (`vsurgery.report.crosscheck.from_rest`). Should a later ccx honour the clearance,
+    this fails, and that comparison is no longer needed."""
+    overlapping = bowl(0.1)
+    top = overlapping.node_set("top")
+    embedded = solve(overlapping).displacement[top, 2].mean()
+    ccx = calculix.solve(overlapping).displacement[top, 2].mean()
+    assert abs(embedded) < 1e-5
+    assert ccx > 0.9 * 0.1
+    apart = bowl(-0.1)
+    assert abs(solve(apart).displacement[top, 2].mean()) < 1e-4
+    assert abs(calculix.solve(apart).displacement[top, 2].mean()) < 0.01 * 0.1
