@@ -213,6 +213,30 @@ def test_a_load_scale_scales_every_force_and_nothing_else(
         replace(coarse_settings, load_scale=0)
 
 
+def test_the_scaphotrapezial_joints_can_be_modelled_in_contact(
+    coarse_settings, healthy_construct, healthy_push_up
+):
+    registry = Registry(get_plugin_manager(autoload=True))
+    settings = replace(coarse_settings, joint_parameters={"scaphotrapezial": "contact"})
+    built = build_model(healthy_construct, registry, "push-up", None, settings)
+    summary, default = model_summary(built), model_summary(healthy_push_up)
+    for joint in ("scaphoid-trapezium", "scaphoid-trapezoid"):
+        assert default["joints"][joint] == "springs" and summary["joints"][joint] == "contact"
+        groups = {spring.get("group") for spring in default["springs"].values()}
+        assert f"{joint}-springs" in groups
+        assert not any(s.get("joint") == joint for s in summary["springs"].values())
+    blocks = {b.name for b in built.model.blocks}
+    assert {"scaphoid-cartilage-trapezium", "trapezium-cartilage-scaphoid"} <= blocks
+    assert "scaphoid-trapezium-contact" in summary["contact_pairs"]
+    assert summary["settings"]["joint_parameters"] == {"scaphotrapezial": "contact"}
+    wrong = replace(coarse_settings, joint_parameters={"scaphotrapezial": "glued"})
+    with pytest.raises(InputError, match=r"'scaphotrapezial' is 'glued'; expected one of"):
+        build_model(healthy_construct, registry, "push-up", None, wrong)
+    none = replace(coarse_settings, joint_model="none", joint_parameters={"a": 1})
+    with pytest.raises(InputError, match=r"joint parameters \['a'\] given, but the model has no"):
+        build_model(healthy_construct, registry, "push-up", None, none)
+
+
 def test_after_fca_the_scaphoid_ligaments_are_gone_and_rsc_and_lrl_stay(dorsal_push_up):
     names = {s.name for s in dorsal_push_up.model.springs}
     scaphoid_ligaments = {"RSL", "SLIL-d", "SLIL-p", "STT", "SC"}
@@ -466,6 +490,8 @@ def test_the_cli_refuses_bad_input_and_writes_nothing(tmp_path, capsys):
     assert "bone near screws mesh size 0.1 mm is outside" in capsys.readouterr().err
     assert main([*args, "--load-scale", "nan"]) == 2
     assert "load scale nan: expected more than 0" in capsys.readouterr().err
+    assert main([*args, "--joint-parameter", "scaphotrapezial=glued"]) == 2
+    assert "'scaphotrapezial' is 'glued'; expected one of" in capsys.readouterr().err
     refine = ["--mesh-size", "5", "--bone-at-joints-mesh-size", "2.5"]
     assert main([*args, *refine, "--refine-joint", "scaphoid-moon"]) == 2
     err = capsys.readouterr().err

@@ -153,6 +153,30 @@ def test_a_studys_materials_name_a_tissue_and_a_registered_model(tmp_path, insta
     assert study.materials == {"plate": {"E": 110000.0}}
 
 
+def test_the_joints_table_sets_the_joint_models_parameters(tmp_path, installed_registry):
+    from vsurgery.study.runner import _settings
+
+    path = write(tmp_path, LEAST_STUDY + '[joints]\nscaphotrapezial = "contact"\n')
+    study = Study.from_toml(path)
+    study.check(installed_registry)
+    [run] = expand(study)
+    assert _settings(study, run, False).joint_parameters == {"scaphotrapezial": "contact"}
+    # the joints are in the run's key; without the table the key is what it was
+    plain = Study.from_toml(write(tmp_path, LEAST_STUDY))
+    [plain_run] = expand(plain)
+    key, inputs = run_key(study, run, installed_registry, False)
+    assert inputs["joints"] == {"scaphotrapezial": "contact"}
+    plain_key, plain_inputs = run_key(plain, plain_run, installed_registry, False)
+    assert "joints" not in plain_inputs and plain_key != key
+    for table, message in (
+        ('scaphotrapezial = "glued"', r"\[joints\]: .*'scaphotrapezial' is 'glued'"),
+        ("hinge = 1", r"\[joints\]: wrist-joints: unknown parameter\(s\) \['hinge'\]"),
+    ):
+        path = write(tmp_path, LEAST_STUDY + f"[joints]\n{table}\n")
+        with pytest.raises(InputError, match=message):
+            Study.from_toml(path).check(installed_registry)
+
+
 def test_the_cli_refuses_a_broken_study_and_writes_nothing(tmp_path, capsys):
     path = write(
         tmp_path, 'name = "s"\nanatomy = "wrist"\nconstructs = ["healthy"]\nload_cases = 3\n'

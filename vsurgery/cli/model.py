@@ -119,6 +119,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "rest)",
     )
     parser.add_argument(
+        "--joint-parameter",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="a parameter of the joint model (repeatable): the wrist's scaphotrapezial=springs "
+        "(default) or scaphotrapezial=contact, how its scaphotrapezial and scaphotrapezoidal "
+        "joints are modelled",
+    )
+    parser.add_argument(
         "--parameter",
         "-p",
         action="append",
@@ -195,6 +204,7 @@ def run(args: argparse.Namespace) -> int:
         envelope=args.envelope,
         materials=MaterialLibrary.study(args.cartilage_material),
         load_scale=args.load_scale,
+        joint_parameters=parse_parameters(args.joint_parameter),
     )
     registry = registry_from(args)
     parameters = parse_parameters(args.parameter)

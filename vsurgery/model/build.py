@@ -108,6 +108,8 @@ class ModelSettings:
     implants : the plate-bone contact (`ImplantSettings`)
     joint_model : the name of the `JointModel` plugin to use; "auto" takes the one whose
         region is the anatomy's (none found: the defaults alone), "none" none
+    joint_parameters : the joint model's parameters by name (the wrist's
+        ``scaphotrapezial``: ``springs`` or ``contact``); the rest take their defaults
     workers : processes meshing bodies side by side (None: one per core, at most 2)
     load_scale : every force of the load case times this (1: the load case as given; a
         tenth is a model CalculiX solves where the whole grip it does not; a thousandth
@@ -127,6 +129,7 @@ class ModelSettings:
     joints: JointContactSettings = field(default_factory=JointContactSettings)
     implants: ImplantSettings = field(default_factory=ImplantSettings)
     joint_model: str = "auto"
+    joint_parameters: Mapping[str, Any] = field(default_factory=dict)
     workers: int | None = None
     load_scale: float = 1.0
 
@@ -183,6 +186,7 @@ class ModelSettings:
             "joints": self.joints.__dict__,
             "implants": self.implants.__dict__,
             "joint_model": self.joint_model,
+            "joint_parameters": dict(self.joint_parameters),
             "load_scale": self.load_scale,
         }
 
@@ -242,7 +246,12 @@ def build_model(
     case = registry.load_case(load_case)
     values = case.resolve(parameters or {})
     joint_model = find_joint_model(registry, construct, settings.joint_model)
-    joint_values = joint_model.resolve({}) if joint_model is not None else {}
+    if joint_model is None and settings.joint_parameters:
+        raise InputError(
+            f"joint parameters {sorted(settings.joint_parameters)} given, but the model has "
+            f"no joint model (joint model {settings.joint_model!r})"
+        )
+    joint_values = joint_model.resolve(settings.joint_parameters) if joint_model else {}
     pose = dict(case.pose(construct, **values)) if case.pose is not None else {}
     unknown = sorted(set(pose) - set(construct.bones))
     if unknown:

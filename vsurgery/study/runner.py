@@ -162,6 +162,7 @@ def run_key(study: Study, spec: RunSpec, registry, full: bool) -> tuple[str, dic
         "artefact_filter": dict(study.artefact_filter),
         # only when given, so that the key of a study without them stays as it was
         **({"materials": dict(study.materials)} if study.materials else {}),
+        **({"joints": dict(study.joints)} if study.joints else {}),
     }
     text = json.dumps(to_jsonable(inputs), sort_keys=True)
     return content_key([text]), inputs
@@ -175,7 +176,9 @@ def _settings(study: Study, spec: RunSpec, full: bool):
     if spec.variation is not None:
         v = spec.variation
         materials = materials.scaled(v.tissue, v.constant, v.factor)
-    return ModelSettings(**study.settings_values(full), materials=materials)
+    return ModelSettings(
+        **study.settings_values(full), materials=materials, joint_parameters=study.joints
+    )
 
 
 def implant_surface(built, solution) -> dict[str, np.ndarray]:

@@ -146,6 +146,7 @@ class Study:
     materials: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     variations: tuple[Variation, ...] = ()
     artefact_filter: Mapping[str, Any] = field(default_factory=dict)
+    joints: Mapping[str, Any] = field(default_factory=dict)
     reporters: tuple[str, ...] = ("results-json", "markdown", "html")
     folder: Path = Path()
     source: str = ""
@@ -232,6 +233,7 @@ class Study:
             title=data.get("title", ""),
             resolution=data.get("resolution", "demo"),
             mesh=dict(data.get("mesh", {})),
+            joints=dict(data.get("joints", {})),
             solver=data.get("solver", "embedded"),
             materials={k: dict(v) for k, v in data.get("materials", {}).items()},
             variations=variations,
@@ -305,6 +307,25 @@ class Study:
                     f"tissues: {', '.join(TISSUES)}"
                 )
         ArtefactFilter(**self.artefact_filter)
+        if self.joints:
+            self._check_joints(registry)
+
+    def _check_joints(self, registry) -> None:
+        """Refuse [joints] keys the anatomy's joint model does not declare."""
+        from vsurgery.anatomy import load_anatomy
+        from vsurgery.plugins.types import JointModel
+
+        region = load_anatomy(self.anatomy, registry).metadata.get("region")
+        joint_model = registry.for_region(JointModel, region)
+        if joint_model is None:
+            raise InputError(
+                f"study {self.name!r}: [joints] {sorted(self.joints)} given, but no joint "
+                f"model is registered for the anatomy's region {region!r}"
+            )
+        try:
+            joint_model.resolve(self.joints)
+        except InputError as exc:
+            raise InputError(f"study {self.name!r}: [joints]: {exc}") from None
 
 
 def _names(name: str, description: str) -> Parameter:
@@ -364,6 +385,12 @@ def study_schema() -> Parameter:
             ),
             Parameter(name="resolution", type=str, choices=tuple(RESOLUTIONS)),
             Parameter(name="mesh", type=dict, fields=mesh),
+            Parameter(
+                name="joints",
+                type=dict,
+                description="the joint model's parameters (the wrist's scaphotrapezial: "
+                '"springs", the default, or "contact")',
+            ),
             Parameter(name="solver", type=str),
             Parameter(
                 name="materials",

@@ -140,6 +140,17 @@ def vsurgery_joint_models() -> Iterator[JointModel]:
         description="contact at moving joints, tied CMC and trapezium-trapezoid, TFCC "
         "springs, rigid CMC and radial collateral ligaments, springs after a scaphoidectomy",
         region=WRIST.name,
+        parameters=(
+            Parameter(
+                name="scaphotrapezial",
+                type=str,
+                default="springs",
+                choices=("springs", "contact"),
+                description="the scaphotrapezial and scaphotrapezoidal joints on cartilage "
+                "springs (default: the shipped wrist's patches there are too small for "
+                "meshed layers at 5 mm) or in contact between cartilage layers",
+            ),
+        ),
         treat=lazy("vsurgery_wrist.model:treat"),
         extras=lazy("vsurgery_wrist.model:extras"),
         load_shares=LOAD_SHARES,

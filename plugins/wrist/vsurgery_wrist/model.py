@@ -15,7 +15,9 @@ As the reference study models them (Faudot et al., arXiv 2201.11475):
   how it models them): they carry the thumb's load to the scaphoid, and the shipped wrist's
   bones lie within the joint finder's 3 mm of each other there over only about 25 mm^2, so
   a meshed layer bears some 2.6 MPa at the full grip on cartilage whose modulus is 1.66 MPa
-  and turns inside out (docs/evaluation.md);
+  and turns inside out (docs/evaluation.md). The joint model's ``scaphotrapezial``
+  parameter ``contact`` models them as the other moving joints instead (for bones whose
+  joint surfaces are larger, or meshes fine enough to carry the layers);
 - the carpometacarpal ligaments (``CMC-mc3``: a dorsal and a palmar link between each
   metacarpal's base and the carpal it is tied to) and the radial collateral ligament
   (``RCL``, radial styloid to scaphoid) as rigid connectors;
@@ -76,14 +78,15 @@ RCL_LINKS = 3
 
 
 # -- joints ----------------------------------------------------------------------------
-def treat(joint, construct, **parameters: Any) -> str | None:
-    """Return how the wrist's `joint` is modelled (None: the core's default)."""
+def treat(joint, construct, scaphotrapezial: str = "springs", **parameters: Any) -> str | None:
+    """Return how the wrist's `joint` is modelled (None: the core's default);
+    `scaphotrapezial` ``springs`` or ``contact``: the `SPRUNG` joints' treatment."""
     if joint.kind == "carpometacarpal" or joint.name in TIED:
         return "tie"
     if joint.kind == "ulnocarpal":
         return "none"  # the TFCC springs stand for it (`extras`)
     if joint.name in SPRUNG:
-        return "springs"
+        return scaphotrapezial
     return None
 
 
