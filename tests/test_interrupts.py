@@ -157,3 +157,44 @@ def test_an_interrupt_that_library_code_swallows_still_stops_the_run(tmp_path):
     # Stopped by the repeated interrupt soon after the one swallowed, not 20 s later.
     assert float(stopped.split()[-2]) < 2.0, result.stdout
     assert list(tmp_path.iterdir()) == []
+
+
+#: A run that swallows its SIGTERM and returns while the watchdog interrupts it again
+#: every 10 us, many times over; prints how many did not end in `Interrupted` with the
+#: handlers restored.
+RACING_RUNS = """\
+import os, signal
+from vsurgery import interrupts
+interrupts.REPEAT_S = 1e-5
+
+def work():
+    try:
+        os.kill(os.getpid(), signal.SIGTERM)
+        for _ in range(100_000):
+            pass
+    except KeyboardInterrupt:
+        pass
+    return 1
+
+before = signal.getsignal(signal.SIGTERM)
+bad = 0
+for _ in range(5000):
+    try:
+        interrupts.run_interruptibly(work)
+        bad += 1
+    except interrupts.Interrupted as stopped:
+        bad += stopped.signal != signal.SIGTERM or signal.getsignal(signal.SIGTERM) is not before
+    except KeyboardInterrupt:
+        bad += 1
+print(bad)
+"""
+
+
+def test_a_repeated_interrupt_in_the_clean_up_leaves_it_whole():
+    # Before the clean-up ignored them, a re-interrupt landing in it (in Event.set or
+    # Thread.join) ended 2 to 14 of these 5000 runs with a bare KeyboardInterrupt or the
+    # handlers left in place (so a SIGTERM could exit 130, not 143).
+    result = subprocess.run(
+        [sys.executable, "-c", RACING_RUNS], capture_output=True, text=True, timeout=120
+    )
+    assert result.stdout.strip() == "0", result.stdout + result.stderr

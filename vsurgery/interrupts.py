@@ -56,6 +56,7 @@ class _State:
         self.pending = False
         self.stop = threading.Event()
         self.watchdog: threading.Thread | None = None
+        self.finishing = False  # `run_interruptibly` cleaning up: interrupts ignored
 
 
 _state = _State()
@@ -97,6 +98,10 @@ def run_interruptibly(function: Callable[[], T]) -> T:
                 raise Interrupted(signals.signal) from exc
             raise
     finally:
+        # A re-interrupt of the watchdog's that lands in the clean-up (in Event.set or
+        # Thread.join, called from here) would end it half-way: the handlers left in
+        # place, a bare KeyboardInterrupt instead of `Interrupted`.
+        signals.finishing = True
         signals.stop.set()
         if signals.watchdog is not None:
             signals.watchdog.join()
@@ -109,6 +114,8 @@ def run_interruptibly(function: Callable[[], T]) -> T:
 
 
 def _handler(signum: int, frame: FrameType | None) -> None:
+    if _state.finishing:
+        return
     if _state.signal is None:
         _state.signal = signum
         _state.watchdog = threading.Thread(
