@@ -1,7 +1,8 @@
 """A contact pair's clearance (``*CLEARANCE``): surfaces that start touching wherever they
 face each other, without moving a node, read and written as CalculiX does and solved
-alike by both solvers where they start apart; where they start overlapping, CalculiX
-2.20 takes the overlap as load."""
+alike by both solvers on flat faces. On curved non-matching faces CalculiX 2.20 closes
+the gap only at the slave nodes, and takes an overlap as load; the embedded solver
+closes it at every contact point, as the geometry that touches does."""
 
 import re
 from pathlib import Path
@@ -99,11 +100,15 @@ def test_both_solvers_agree_on_a_closed_punch(closed):
     assert np.abs(embedded.displacement - ccx.displacement).max() <= 0.01 * scale
 
 
-def bowl(overlap: float, radius: float = 5.0, side: float = 4.0, t: float = 1.0) -> FEModel:
-    """Two C3D10 shells of a cylinder (`radius` mm to the lower's top, `side` mm square,
-    `t` mm thick, non-matching meshes), the upper one's bottom `overlap` mm inside the
-    lower's top (negative: that far apart) and in contact with it at a clearance of 0;
-    the lower held at its base, the upper's top held across and pressed by 1e-6 MPa."""
+def bowl(
+    overlap: float, clearance: float | None = 0.0, pressure: float = 1e-6, radius: float = 5.0
+) -> FEModel:
+    """Two C3D10 shells of a cylinder (`radius` mm to the lower's top, 4 mm square, 1 mm
+    thick, non-matching meshes of 2 and 3 cells a side), the upper one's bottom `overlap`
+    mm inside the lower's top (negative: that far apart), in frictionless contact with it
+    at `clearance` (None: the geometric gap); the lower held at its base, the upper's top
+    held across and pressed by `pressure` MPa."""
+    side, t = 4.0, 1.0
     lower, lower_conn = box((side, side, t), (2, 2, 1), "C3D10")
     upper, upper_conn = box((side, side, t), (3, 3, 1), "C3D10", origin=(0, 0, t))
     flat = np.concatenate([lower, upper])
@@ -139,16 +144,42 @@ def bowl(overlap: float, radius: float = 5.0, side: float = 4.0, t: float = 1.0)
         ),
         interactions=(Interaction("seat-behaviour", 50.0, 0.0),),
         contacts=(
-            ContactPair("seat", "upper-bottom", "lower-top", "seat-behaviour", clearance=0.0),
+            ContactPair(
+                "seat", "upper-bottom", "lower-top", "seat-behaviour", clearance=clearance
+            ),
         ),
         steps=(
             Step(
                 nlgeom=True,
                 boundaries=(Boundary("base"), Boundary("top", (0, 1))),
-                pressures=(Pressure("upper-top", 1e-6),),
+                pressures=(Pressure("upper-top", pressure),),
             ),
         ),
     )
+
+
+def sinks(model: FEModel, solver) -> float:
+    """How far the upper shell's top moves toward the lower one, mm (the mean over it)."""
+    return -float(solver(model).displacement[model.node_set("top"), 2].mean())
+
+
+@pytest.mark.skipif(calculix.find_ccx() is None, reason="ccx is not installed")
+def test_on_curved_shells_ccx_closes_a_clearance_only_at_the_slave_nodes():
+    """Measured with ccx 2.20, 0.1 MPa on the upper shell. Touching (no clearance), both
+    solvers agree: 0.01493 and 0.01492 mm. Set 0.05 mm apart and closed by a clearance of
+    0, the embedded solver gives 0.01495 mm (it closes the gap at every Gauss point); ccx
+    0.02647 mm, 77 % more, with half the area in contact (6.8 of 12.8 mm^2): ccx moves
+    each slave node onto the master by a clearance of its own (its source computes the
+    clearance node by node), so that between the nodes of non-matching curved faces the
+    gaps it leaves are of the size of the faces' sagitta. The wrist's cartilage tops (5 mm
+    faces on curved joints) are closed so, and there ccx's joints carry on 2 to 4 times
+    smaller areas at 5 to 15 times the peak pressure (docs/calculix-crosscheck.md, fourth
+    run)."""
+    touching = [sinks(bowl(0.0, None, 0.1), s) for s in (solve, calculix.solve)]
+    np.testing.assert_allclose(touching[0], touching[1], rtol=5e-3)
+    closed = bowl(-0.05, 0.0, 0.1)
+    assert sinks(closed, solve) == pytest.approx(touching[1], rel=0.01)
+    assert sinks(closed, calculix.solve) > 1.5 * touching[1]
 
 
 @pytest.mark.skipif(calculix.find_ccx() is None, reason="ccx is not installed")
@@ -157,17 +188,13 @@ def test_ccx_takes_an_overlap_at_a_clearance_of_0_as_load():
     is pushed out by 0.0997 mm, as if the overlap were load (with C3D8, C3D15 and C3D20
     alike; ``ADJUST`` does the same), where the embedded solver starts it touching,
     unloaded, and it stays. Started 0.1 mm apart, both keep it within 1 % of the gap of
-    where it is (ccx moves it 0.9 um, the embedded solver 0.3 nm). So ccx
-    presses a plate seated in a coarse bone onto it at rest, and the wrist's cross-check
-    compares what the load adds to ccx's state at rest
-    (`vsurgery.report.crosscheck.from_rest`). Should a later ccx honour the clearance,
-    this fails, and that comparison is no longer needed."""
+    where it is (ccx moves it 0.9 um, the embedded solver 0.3 nm). So ccx presses a plate
+    seated in a coarse bone onto it at rest, and the wrist's cross-check compares what the
+    load adds to ccx's state at rest (`vsurgery.report.crosscheck.from_rest`). Should a
+    later ccx honour the clearance, this fails, and that comparison is no longer needed."""
     overlapping = bowl(0.1)
-    top = overlapping.node_set("top")
-    embedded = solve(overlapping).displacement[top, 2].mean()
-    ccx = calculix.solve(overlapping).displacement[top, 2].mean()
-    assert abs(embedded) < 1e-5
-    assert ccx > 0.9 * 0.1
+    assert abs(sinks(overlapping, solve)) < 1e-5
+    assert -sinks(overlapping, calculix.solve) > 0.9 * 0.1
     apart = bowl(-0.1)
-    assert abs(solve(apart).displacement[top, 2].mean()) < 1e-4
-    assert abs(calculix.solve(apart).displacement[top, 2].mean()) < 0.01 * 0.1
+    assert abs(sinks(apart, solve)) < 1e-4
+    assert abs(sinks(apart, calculix.solve)) < 0.01 * 0.1
