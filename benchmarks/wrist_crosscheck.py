@@ -6,15 +6,18 @@ the default coarse resolution.
 
     .venv/bin/python benchmarks/wrist_crosscheck.py --out DIR [--only dorsal:max-grip]
         [--mesh-size 5] [--implant-mesh-size 1.8] [--table docs/calculix-crosscheck.md]
-        [--load-scale 0.1] [--from-rest] [--parameter NAME=VALUE ...]
+        [--load-scale 0.1] [--joint-gaps geometric] [--from-rest] [--parameter K=V ...]
 
 A solve already in DIR (its evaluation.json written) is read, not run again. The load
-scale and the load case's parameters (`--load-scale`, `--parameter`, as `vsurgery model`
-takes them) go to every solve: a tenth of the grip is a model that ccx solves where the
-whole grip it does not. With `--from-rest`, ccx also solves each model at a thousandth of
-that load, and a second table compares the embedded solver with what the load adds to
-ccx's state at rest (`vsurgery.report.crosscheck.from_rest`). Targets (issue 12):
-reactions within 2 %, joint forces within 5 %, implant peaks within 10 %.
+scale, the joints' gaps and the load case's parameters (`--load-scale`, `--joint-gaps`,
+`--parameter`, as `vsurgery model` takes them) go to every solve. A tenth of the grip is
+a model that ccx solves where the whole grip it does not. `--joint-gaps geometric` leaves
+the joints' cartilage at the gaps it is meshed with: closed by a clearance of 0 (the
+default), curved non-matching faces are read otherwise by ccx 2.20
+(`tests/test_fe_clearance.py`). With `--from-rest`, ccx also solves each model at a
+thousandth of that load, and a second table compares the embedded solver with what the
+load adds to ccx's state at rest (`vsurgery.report.crosscheck.from_rest`). Targets (issue
+12): reactions within 2 %, joint forces within 5 %, implant peaks within 10 %.
 """
 
 from __future__ import annotations
@@ -47,6 +50,7 @@ def main() -> None:
     parser.add_argument("--envelope", type=float, default=0.4)
     parser.add_argument("--table", type=Path, help="the Markdown file to write")
     parser.add_argument("--load-scale", type=float, default=1.0, help="every force times this")
+    parser.add_argument("--joint-gaps", choices=("closed", "geometric"), default="closed")
     parser.add_argument(
         "--from-rest", action="store_true", help="also compare with ccx's state at rest"
     )
@@ -77,6 +81,7 @@ def main() -> None:
                 "--implant-mesh-size", str(args.implant_mesh_size),
                 "--envelope", str(args.envelope), "--solve", solver,
                 "--load-scale", repr(args.load_scale * share),
+                "--joint-gaps", args.joint_gaps,
             ]  # fmt: skip
             for parameter in args.parameter:
                 command += ["--parameter", parameter]

@@ -119,6 +119,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "rest)",
     )
     parser.add_argument(
+        "--joint-gaps",
+        choices=("closed", "geometric"),
+        default="closed",
+        help="the cartilage layers of a joint in contact: closed from the start wherever "
+        "they face each other (a clearance of 0, default), or at the gaps they are meshed "
+        "with (which CalculiX reads as the embedded solver does: docs/calculix-crosscheck.md)",
+    )
+    parser.add_argument(
         "--joint-parameter",
         action="append",
         default=[],
@@ -188,6 +196,7 @@ def run(args: argparse.Namespace) -> int:
     from vsurgery.cli import registry_from, show_solver_progress
     from vsurgery.errors import SolverError
     from vsurgery.model.build import ModelSettings, build_model
+    from vsurgery.model.joints import JointContactSettings
     from vsurgery.model.materials import MaterialLibrary
     from vsurgery.model.output import write_model
     from vsurgery.report.evaluation import ArtefactFilter, summary_line
@@ -205,6 +214,7 @@ def run(args: argparse.Namespace) -> int:
         materials=MaterialLibrary.study(args.cartilage_material),
         load_scale=args.load_scale,
         joint_parameters=parse_parameters(args.joint_parameter),
+        joints=JointContactSettings(clearance=0.0 if args.joint_gaps == "closed" else None),
     )
     registry = registry_from(args)
     parameters = parse_parameters(args.parameter)
