@@ -251,7 +251,7 @@ def build_model(
             f"joint parameters {sorted(settings.joint_parameters)} given, but the model has "
             f"no joint model (joint model {settings.joint_model!r})"
         )
-    joint_values = joint_model.resolve(settings.joint_parameters) if joint_model else {}
+    joint_values = {} if joint_model is None else joint_model.resolve(settings.joint_parameters)
     pose = dict(case.pose(construct, **values)) if case.pose is not None else {}
     unknown = sorted(set(pose) - set(construct.bones))
     if unknown:
