@@ -198,3 +198,33 @@ def test_a_repeated_interrupt_in_the_clean_up_leaves_it_whole():
         [sys.executable, "-c", RACING_RUNS], capture_output=True, text=True, timeout=120
     )
     assert result.stdout.strip() == "0", result.stdout + result.stderr
+
+
+#: A module run with ``python -m`` (as ``python -m vsurgery``) whose interrupt leaves code
+#: run by `eval`, as one does that comes while a module being imported makes a namedtuple.
+INTERRUPTED_IN_EVAL = """\
+import os, signal, sys
+from vsurgery.interrupts import Interrupted, run_interruptibly
+
+def work():
+    eval("os.kill(os.getpid(), signal.SIGINT) or sum(range(10**7))")
+
+try:
+    run_interruptibly(work)
+except Interrupted as stopped:
+    sys.exit(128 + stopped.signal)
+"""
+
+
+def test_an_interrupt_caught_from_eval_still_exits_with_the_signals_status(tmp_path):
+    # CPython 3.11 marks such an interrupt as uncaught, and ``python -m`` then killed itself
+    # with SIGINT after `main` returned 130: 1 in 40 interrupted plan runs exited -2.
+    (tmp_path / "interrupted_in_eval.py").write_text(INTERRUPTED_IN_EVAL)
+    result = subprocess.run(
+        [sys.executable, "-m", "interrupted_in_eval"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert (result.returncode, result.stderr) == (130, "")

@@ -108,9 +108,23 @@ def run_interruptibly(function: Callable[[], T]) -> T:
         for signum, handler in previous.items():
             signal.signal(signum, handler)
         _state = _State()  # what comes after the run is not interrupted
+        if signals.signal is not None:
+            _forget_interrupts_caught_in_eval()
     if signals.signal is not None:  # swallowed to the end: the output was refused
         raise Interrupted(signals.signal)
     return result
+
+
+def _forget_interrupts_caught_in_eval() -> None:
+    """Undo CPython 3.11's mark of an interrupt that left code run by ``eval`` or ``exec``
+    of a string (a namedtuple's or a dataclass's generated methods, made while a module is
+    imported) as one nobody caught, even after a caller did catch it.
+
+    With that mark, ``python -m vsurgery`` ends by killing itself with SIGINT whatever status
+    `main` returned: the caller sees -2, not 130 or 143. Each ``eval`` of a string starts by
+    clearing the mark.
+    """
+    eval("None")
 
 
 def _handler(signum: int, frame: FrameType | None) -> None:
