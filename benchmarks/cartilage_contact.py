@@ -21,8 +21,7 @@ import argparse
 
 import numpy as np
 
-from vsurgery.fe.elements import ELEMENT_TYPES
-from vsurgery.fe.meshes import box, faces_where
+from vsurgery.fe.meshes import block_surface, box, stack
 from vsurgery.fe.model import (
     Boundary,
     ContactPair,
@@ -45,26 +44,23 @@ PRESSURE_MPA = 1.0
 def layers(lower_cells: int, upper_cells: int, penalty: float) -> FEModel:
     """Return the two layers in contact (see the module)."""
     t = THICKNESS_MM
-    lower, lower_conn = box((SIDE_MM, SIDE_MM, t), (lower_cells, lower_cells, 1), "C3D15")
-    upper, upper_conn = box(
-        (SIDE_MM, SIDE_MM, t), (upper_cells, upper_cells, 1), "C3D15", origin=(0, 0, t)
+    nodes, (lower, upper) = stack(
+        [
+            box((SIDE_MM, SIDE_MM, t), (lower_cells, lower_cells, 1), "C3D15"),
+            box((SIDE_MM, SIDE_MM, t), (upper_cells, upper_cells, 1), "C3D15", origin=(0, 0, t)),
+        ]
     )
-    nodes = np.concatenate([lower, upper])
-    conns = (lower_conn, upper_conn + len(lower))
-    offsets = (0, len(lower_conn))
+    blocks = (
+        ElementBlock("lower", "C3D15", lower),
+        ElementBlock("upper", "C3D15", upper, ids=np.arange(len(upper)) + 100_000),
+    )
 
-    def surface(name: str, layer: int, z: float) -> Surface:
-        elements, faces = faces_where(
-            nodes, conns[layer], ELEMENT_TYPES["C3D15"], lambda p: np.isclose(p[:, 2], z)
-        )
-        return Surface(name, elements + offsets[layer], faces)
+    def surface(name: str, block: str, z: float) -> Surface:
+        return block_surface(name, nodes, blocks, block, lambda p: np.isclose(p[:, 2], z))
 
     return FEModel(
         nodes=nodes,
-        blocks=(
-            ElementBlock("lower", "C3D15", conns[0]),
-            ElementBlock("upper", "C3D15", conns[1], ids=np.arange(len(upper_conn)) + 100_000),
-        ),
+        blocks=blocks,
         materials=(Material.neo_hookean("cartilage", 0.28, 0.15),),
         sections=(Section("lower", "cartilage"), Section("upper", "cartilage")),
         node_sets=(
@@ -72,9 +68,9 @@ def layers(lower_cells: int, upper_cells: int, penalty: float) -> FEModel:
             NodeSet("top", np.flatnonzero(np.isclose(nodes[:, 2], 2 * t))),
         ),
         surfaces=(
-            surface("lower-top", 0, t),
-            surface("upper-bottom", 1, t),
-            surface("upper-top", 1, 2 * t),
+            surface("lower-top", "lower", t),
+            surface("upper-bottom", "upper", t),
+            surface("upper-top", "upper", 2 * t),
         ),
         interactions=(Interaction("joint-behaviour", penalty, 0.02),),
         contacts=(

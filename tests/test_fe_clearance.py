@@ -12,8 +12,7 @@ import pytest
 
 from vsurgery.errors import ModelError
 from vsurgery.fe.deck import parse_deck, write_deck
-from vsurgery.fe.elements import ELEMENT_TYPES
-from vsurgery.fe.meshes import box, faces_where
+from vsurgery.fe.meshes import block_surface, box, stack
 from vsurgery.fe.model import (
     Boundary,
     ContactPair,
@@ -109,28 +108,28 @@ def bowl(
     at `clearance` (None: the geometric gap); the lower held at its base, the upper's top
     held across and pressed by `pressure` MPa."""
     side, t = 4.0, 1.0
-    lower, lower_conn = box((side, side, t), (2, 2, 1), "C3D10")
-    upper, upper_conn = box((side, side, t), (3, 3, 1), "C3D10", origin=(0, 0, t))
-    flat = np.concatenate([lower, upper])
-    conns = (lower_conn, upper_conn + len(lower))
+    flat, (lower, upper) = stack(
+        [
+            box((side, side, t), (2, 2, 1), "C3D10"),
+            box((side, side, t), (3, 3, 1), "C3D10", origin=(0, 0, t)),
+        ]
+    )
     x, y, z = flat.T
     r = radius - z  # the cylinder's axis at height `radius` above the base's middle
-    r[len(lower) :] += overlap
+    r[upper.min() :] += overlap
     angle = (x - side / 2) / radius
     nodes = np.column_stack([r * np.sin(angle), y, radius - r * np.cos(angle)])
+    blocks = (
+        ElementBlock("lower", "C3D10", lower),
+        ElementBlock("upper", "C3D10", upper, ids=np.arange(len(upper)) + 1000),
+    )
 
-    def surface(name: str, layer: int, height: float) -> Surface:
-        elements, faces = faces_where(
-            flat, conns[layer], ELEMENT_TYPES["C3D10"], lambda p: np.isclose(p[:, 2], height)
-        )
-        return Surface(name, elements + (0, len(lower_conn))[layer], faces)
+    def surface(name: str, block: str, height: float) -> Surface:
+        return block_surface(name, flat, blocks, block, lambda p: np.isclose(p[:, 2], height))
 
     return FEModel(
         nodes=nodes,
-        blocks=(
-            ElementBlock("lower", "C3D10", conns[0]),
-            ElementBlock("upper", "C3D10", conns[1], ids=np.arange(len(upper_conn)) + 1000),
-        ),
+        blocks=blocks,
         materials=(Material.linear_elastic("gel", 10.0, 0.3),),
         sections=(Section("lower", "gel"), Section("upper", "gel")),
         node_sets=(
@@ -138,9 +137,9 @@ def bowl(
             NodeSet("top", np.flatnonzero(np.isclose(z, 2 * t))),
         ),
         surfaces=(
-            surface("lower-top", 0, t),
-            surface("upper-bottom", 1, t),
-            surface("upper-top", 1, 2 * t),
+            surface("lower-top", "lower", t),
+            surface("upper-bottom", "upper", t),
+            surface("upper-top", "upper", 2 * t),
         ),
         interactions=(Interaction("seat-behaviour", 50.0, 0.0),),
         contacts=(

@@ -21,8 +21,7 @@ import numpy as np
 import pytest
 
 from vsurgery.errors import SolverError
-from vsurgery.fe.elements import ELEMENT_TYPES
-from vsurgery.fe.meshes import box, faces_where, weld
+from vsurgery.fe.meshes import block_surface, box, weld
 from vsurgery.fe.model import (
     Boundary,
     ContactPair,
@@ -93,18 +92,11 @@ def build(closing: str = "adjust") -> FEModel:
         node_chunks.append(nodes)
         offset += len(nodes)
     nodes = np.concatenate(node_chunks)
-    starts = np.cumsum([0] + [len(b) for b in blocks])
 
     def surface(block_name: str, z: float) -> Surface:
-        b = next(k for k, blk in enumerate(blocks) if blk.name == block_name)
-        block = blocks[b]
-        elements, faces = faces_where(
-            nodes,
-            block.connectivity,
-            ELEMENT_TYPES[block.element],
-            lambda p: np.isclose(p[:, 2], z),
+        return block_surface(
+            block_name, nodes, blocks, block_name, lambda p: np.isclose(p[:, 2], z)
         )
-        return Surface(block_name, elements + starts[b], faces)
 
     tops = [BONE + LAYER, step + BONE + LAYER]  # upper cartilage faces of radius and lunate
     surfaces = (

@@ -73,25 +73,21 @@ def test_missing_ccx_says_how_to_install(monkeypatch, tmp_path):
 def tied_bars() -> FEModel:
     """A C3D8 bar tied end to end to a finer C3D10 bar (non-matching meshes), 2 x 1 x 1 mm,
     pulled by a 1 MPa pressure; a stiff rigid link spans the tie as a connector check."""
-    lower, lower_conn = box((1, 1, 1), (2, 2, 2), "C3D8")
-    upper, upper_conn = box((1, 1, 1), (3, 3, 3), "C3D10", origin=(1, 0, 0))
-    nodes = np.concatenate([lower, upper])
-    upper_conn = upper_conn + len(lower)
-    kinds = [("C3D8", lower_conn), ("C3D10", upper_conn)]
-    blocks = (
-        ElementBlock("lower", "C3D8", lower_conn),
-        ElementBlock("upper", "C3D10", upper_conn, ids=np.arange(len(upper_conn)) + 100),
+    from vsurgery.fe.meshes import block_surface, stack
+    from vsurgery.fe.model import Pressure, RigidConnectors, Tie
+
+    nodes, (lower, upper) = stack(
+        [box((1, 1, 1), (2, 2, 2), "C3D8"), box((1, 1, 1), (3, 3, 3), "C3D10", origin=(1, 0, 0))]
     )
-    from vsurgery.fe.elements import ELEMENT_TYPES
-    from vsurgery.fe.meshes import faces_where
-    from vsurgery.fe.model import Pressure, RigidConnectors, Surface, Tie
+    blocks = (
+        ElementBlock("lower", "C3D8", lower),
+        ElementBlock("upper", "C3D10", upper, ids=np.arange(len(upper)) + 100),
+    )
 
-    def surface(name, b, x):
-        element, conn = kinds[b]
-        e, f = faces_where(nodes, conn, ELEMENT_TYPES[element], lambda p: np.isclose(p[:, 0], x))
-        return Surface(name, e + (0 if b == 0 else len(lower_conn)), f)
+    def surface(name, block, x):
+        return block_surface(name, nodes, blocks, block, lambda p: np.isclose(p[:, 0], x))
 
-    in_lower = np.arange(len(nodes)) < len(lower)
+    in_lower = np.arange(len(nodes)) < upper.min()
     held = [
         NodeSet("x0", np.flatnonzero(np.isclose(nodes[:, 0], 0))),
         NodeSet("y0", np.flatnonzero(np.isclose(nodes[:, 1], 0))),
@@ -113,9 +109,9 @@ def tied_bars() -> FEModel:
         sections=(Section("lower", "m"), Section("upper", "m")),
         node_sets=tuple(held),
         surfaces=(
-            surface("lower-end", 0, 1.0),
-            surface("upper-start", 1, 1.0),
-            surface("upper-end", 1, 2.0),
+            surface("lower-end", "lower", 1.0),
+            surface("upper-start", "upper", 1.0),
+            surface("upper-end", "upper", 2.0),
         ),
         ties=(Tie("glue", "upper-start", "lower-end", tolerance=0.01),),
         connectors=(RigidConnectors("link", [[a, b]], stiffness=1.0),),
@@ -152,34 +148,34 @@ def gapped_blocks() -> FEModel:
     across y, 3 x 3 x 3 cells) tied to it across a 0.3 mm gap, pulled at its far end by
     1 MPa and pushed across by 0.2 MPa: the wider block's rim nodes lie 0.1 mm beside the
     master face, 0.3 mm from it."""
-    from vsurgery.fe.elements import ELEMENT_TYPES
-    from vsurgery.fe.meshes import faces_where
-    from vsurgery.fe.model import Pressure, Surface, Tie
+    from vsurgery.fe.meshes import block_surface, stack
+    from vsurgery.fe.model import Pressure, Tie
 
-    lower, lower_conn = box((1, 1, 1), (2, 2, 2), "C3D10")
-    upper, upper_conn = box((1, 1.2, 1), (3, 3, 3), "C3D10", origin=(1.3, -0.1, 0))
-    nodes = np.concatenate([lower, upper])
-    conns = (lower_conn, upper_conn + len(lower))
-    offsets = (0, len(lower_conn))
+    nodes, (lower, upper) = stack(
+        [
+            box((1, 1, 1), (2, 2, 2), "C3D10"),
+            box((1, 1.2, 1), (3, 3, 3), "C3D10", origin=(1.3, -0.1, 0)),
+        ]
+    )
+    blocks = (
+        ElementBlock("lower", "C3D10", lower),
+        ElementBlock("upper", "C3D10", upper, ids=np.arange(len(upper)) + 1000),
+    )
 
-    def surface(name, b, where):
-        e, f = faces_where(nodes, conns[b], ELEMENT_TYPES["C3D10"], where)
-        return Surface(name, e + offsets[b], f)
+    def surface(name, block, axis, at):
+        return block_surface(name, nodes, blocks, block, lambda p: np.isclose(p[:, axis], at))
 
     return FEModel(
         nodes=nodes,
-        blocks=(
-            ElementBlock("lower", "C3D10", conns[0]),
-            ElementBlock("upper", "C3D10", conns[1], ids=np.arange(len(upper_conn)) + 1000),
-        ),
+        blocks=blocks,
         materials=(Material.linear_elastic("m", 1000.0, 0.3),),
         sections=(Section("lower", "m"), Section("upper", "m")),
         node_sets=(NodeSet("x0", np.flatnonzero(np.isclose(nodes[:, 0], 0))),),
         surfaces=(
-            surface("lower-end", 0, lambda p: np.isclose(p[:, 0], 1.0)),
-            surface("upper-start", 1, lambda p: np.isclose(p[:, 0], 1.3)),
-            surface("upper-end", 1, lambda p: np.isclose(p[:, 0], 2.3)),
-            surface("upper-side", 1, lambda p: np.isclose(p[:, 1], -0.1)),
+            surface("lower-end", "lower", 0, 1.0),
+            surface("upper-start", "upper", 0, 1.3),
+            surface("upper-end", "upper", 0, 2.3),
+            surface("upper-side", "upper", 1, -0.1),
         ),
         ties=(Tie("glue", "upper-start", "lower-end", tolerance=0.5),),
         steps=(

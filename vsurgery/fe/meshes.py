@@ -1,7 +1,9 @@
 """Build structured meshes of boxes and pick element faces by where they lie.
 
 For verification cases, tests and benchmarks: a box split into hexahedra, or each hexahedron
-into 6 tetrahedra (Kuhn's split, conforming across cells) or 2 wedges, linear or quadratic.
+into 6 tetrahedra (Kuhn's split, conforming across cells) or 2 wedges, linear or quadratic;
+meshes put side by side, bonded where they meet (`weld`) or apart (`stack`, for contact and
+ties); the faces of a block where a test holds, as a surface of the model (`block_surface`).
 Units: mm.
 """
 
@@ -13,7 +15,8 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from vsurgery.errors import ModelError
-from vsurgery.fe.elements import ElementType, element_type
+from vsurgery.fe.elements import ELEMENT_TYPES, ElementType, element_type
+from vsurgery.fe.model import ElementBlock, Surface
 
 # Corners of the unit cell in the Abaqus hexahedron order.
 _CELL = np.array(
@@ -83,6 +86,39 @@ def weld(
     merged = everything[np.sort(first)]
     offsets = np.cumsum([0] + [len(nodes) for nodes, _ in parts])
     return merged, [rank[inverse.ravel()][conn + offsets[i]] for i, (_, conn) in enumerate(parts)]
+
+
+def stack(parts: Sequence[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Put several meshes' nodes in one array, none merged (`weld` merges those they share).
+
+    parts : (nodes (n_i, 3), connectivity (m_i, k_i)) per mesh. Returns (nodes, [each
+    connectivity renumbered into them]): meshes that touch stay apart, to be held together
+    by contact or a tie.
+    """
+    offsets = np.cumsum([0] + [len(nodes) for nodes, _ in parts])
+    nodes = np.concatenate([nodes for nodes, _ in parts])
+    return nodes, [conn + offsets[i] for i, (_, conn) in enumerate(parts)]
+
+
+def block_surface(
+    name: str,
+    nodes: np.ndarray,
+    blocks: Sequence[ElementBlock],
+    block: str,
+    inside: Callable[[np.ndarray], np.ndarray],
+) -> Surface:
+    """Return the surface `name` of the faces of the block named `block` whose nodes all
+    satisfy `inside` (as `faces_where`); `blocks` are the model's, in its order, which numbers
+    the elements."""
+    first = 0
+    for candidate in blocks:
+        if candidate.name == block:
+            elements, faces = faces_where(
+                nodes, candidate.connectivity, ELEMENT_TYPES[candidate.element], inside
+            )
+            return Surface(name, elements + first, faces)
+        first += len(candidate.connectivity)
+    raise ModelError(f"no element block {block!r} among {[b.name for b in blocks]}")
 
 
 def element_volumes(nodes: np.ndarray, connectivity: np.ndarray, kind: ElementType) -> np.ndarray:
