@@ -1,11 +1,12 @@
-"""The embedded solver's linear solvers: choice by size, AMG-CG on a 1e5 stiffness
-contrast, and singular systems as errors."""
+"""The embedded solver's linear solvers: choice by size, SuperLU on a nested-dissection
+order, AMG-CG on a 1e5 stiffness contrast, and singular systems as errors."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 from vsurgery.errors import SolverError
 from vsurgery.fe.meshes import box
@@ -13,6 +14,7 @@ from vsurgery.solvers.embedded.assembly import SMALL_STRAIN, Law, SolidAssembler
 from vsurgery.solvers.embedded.linsolve import (
     LinearSolver,
     choose_method,
+    nested_dissection,
     rigid_body_modes,
 )
 
@@ -33,6 +35,34 @@ def test_rigid_body_modes_are_the_null_space_of_a_free_stiffness():
     K = a.matrix(a.linear_data())
     B = rigid_body_modes(nodes)
     assert np.abs(K @ B).max() < 1e-9 * abs(K).max()
+
+
+def test_superlu_on_the_nested_dissection_order_solves_with_less_fill():
+    # a 10 mm cube of 6 x 6 x 6 cells of C3D10 held at z = 0 (6 591 DOF)
+    nodes, conn = box((10.0, 10.0, 10.0), (6, 6, 6), "C3D10")
+    block = SolidBlock(
+        "b", "C3D10", conn, np.arange(len(conn)), Law(SMALL_STRAIN, {"E": 1e3, "nu": 0.3})
+    )
+    a = SolidAssembler(nodes, [block])
+    keep = (~np.repeat(np.isclose(nodes[:, 2], 0.0), 3)).astype(float)
+    K = a.matrix(a.linear_data())
+    A = (sp.diags(keep) @ K @ sp.diags(keep) + sp.diags(1.0 - keep)).tocsr()
+    order = nested_dissection(A)
+    # a permutation that keeps each node's three unknowns together
+    assert sorted(order) == list(range(A.shape[0]))
+    np.testing.assert_array_equal(order.reshape(-1, 3) % 3, np.tile([0, 1, 2], (len(nodes), 1)))
+
+    def fill(M, spec):
+        lu = spla.splu(M.tocsc(), permc_spec=spec, options={"SymmetricMode": True})
+        return lu.L.nnz + lu.U.nnz
+
+    # measured: 3.17 M entries of L + U, against 4.05 M by SuperLU's own minimum degree on
+    # A + A^T and 8.33 M in the nodes' own order
+    assert fill(A[order][:, order], "NATURAL") < 0.85 * fill(A, "MMD_AT_PLUS_A")
+    b = A @ np.sin(np.arange(A.shape[0], dtype=float))
+    x, record = LinearSolver(nodes, "splu").solve(A, b)
+    np.testing.assert_allclose(x, spla.spsolve(A.tocsc(), b), rtol=1e-9, atol=1e-12)
+    assert record.residual < 1e-12
 
 
 def _layered_column(contrast: float):

@@ -6,13 +6,17 @@ gradients beyond:
 - ``pardiso``: Intel MKL PARDISO through pypardiso, used only if already installed (MKL's
   licence is proprietary: an optional extra, never a dependency);
 - ``cholmod``: CHOLMOD through scikit-sparse, only if installed (its supernodal part is GPL);
-- ``splu``: SciPy's SuperLU, always present. Ordered by minimum degree on K + K^T with the
-  diagonal as pivots (`SPLU_OPTIONS`; the stiffness matrix is symmetric, and positive
-  definite where it is held), it factorises the coarse wrist (149 520 DOF, quadratic tets
-  and wedges) in 10 s to 68 M entries, where its default column ordering with partial
-  pivoting took 860 s at 213 000 DOF. A factorisation is kept and preconditions CG (GMRES
-  for an unsymmetric tangent) on the next Newton iterations' matrices, and is renewed only
-  when that needs more than `REUSE_ITERATIONS` iterations;
+- ``splu``: SciPy's SuperLU, always present, on the unknowns ordered by METIS's nested
+  dissection of the nodes' graph (pymetis; `nested_dissection`), with the diagonal as
+  pivots (`SPLU_OPTIONS`; the stiffness matrix is symmetric, and positive definite where it
+  is held). On the wrist's tangents (quadratic tets and wedges, one thread) it factorised
+  the coarse healthy wrist's (135 564 DOF) in 4.9 and 5.8 s and the dorsal construct's with
+  its bones at 3.3 mm (362 004 DOF) in 29.1 and 26.4 s, plus 1 to 3 s for the ordering,
+  where SuperLU's own minimum degree on K + K^T took 6.1, 9.3, 40.3 and 43.9 s to as many
+  entries (65 to 80 M, 250 to 260 M), and its default column ordering with partial
+  pivoting 860 s at 213 000 DOF. A factorisation is kept and preconditions CG (GMRES
+  for an unsymmetric tangent) on the next Newton iterations' matrices, and is renewed
+  only when that needs more than `REUSE_ITERATIONS` iterations;
 - ``amg-cg``: pyamg smoothed aggregation on 3 x 3 blocks with the six rigid-body modes as
   near-nullspace, as a preconditioner of CG (GMRES when the matrix is not symmetric). The
   preconditioner is kept across Newton iterations and rebuilt only when CG needs clearly
@@ -44,10 +48,10 @@ from vsurgery.errors import SolverError
 #: Largest system (DOF) each direct solver is chosen for; beyond, AMG-CG.
 DIRECT_LIMITS = {"pardiso": 400_000, "cholmod": 300_000, "splu": 400_000}
 
-#: SuperLU's options for stiffness matrices (see the module docstring): a symmetric
-#: ordering, and pivots taken on the diagonal unless one is below this share of its
-#: column's largest entry (0: always the diagonal, for symmetric matrices).
-SPLU_OPTIONS = {"permc_spec": "MMD_AT_PLUS_A", "options": {"SymmetricMode": True}}
+#: SuperLU's options for stiffness matrices ordered by `nested_dissection` (see the module
+#: docstring): that order kept, and pivots taken on the diagonal unless one is below this
+#: share of its column's largest entry (0: always the diagonal, for symmetric matrices).
+SPLU_OPTIONS = {"permc_spec": "NATURAL", "options": {"SymmetricMode": True}}
 UNSYMMETRIC_PIVOT_THRESHOLD = 0.01
 
 #: The most Krylov iterations preconditioned by a kept factorisation before it is renewed.
@@ -105,6 +109,43 @@ def choose_method(n_dof: int, methods: list[str] | None = None) -> str:
         if method == "amg-cg" or n_dof <= DIRECT_LIMITS[method]:
             return method
     return "amg-cg"
+
+
+def nested_dissection(K: sp.spmatrix) -> np.ndarray:
+    """Return a fill-reducing order of the unknowns of `K` (3 n, 3 n): METIS's nested
+    dissection of the graph of the nodes that `K` couples, each node's three unknowns kept
+    together. ``K[order][:, order]`` is the matrix to factorise."""
+    import pymetis
+
+    csr = K.tocsr()
+    n = csr.shape[0] // 3
+    rows = np.repeat(np.arange(csr.shape[0]) // 3, np.diff(csr.indptr))
+    graph = sp.csr_matrix((np.ones(len(rows), np.int8), (rows, csr.indices // 3)), shape=(n, n))
+    graph = (graph + graph.T).tocsr()  # METIS wants the graph symmetric, without loops
+    graph.setdiag(0)
+    graph.eliminate_zeros()
+    graph.sort_indices()
+    adjacency = pymetis.CSRAdjacency(adj_starts=graph.indptr, adjacent=graph.indices)
+    perm, _ = pymetis.nested_dissection(adjacency=adjacency)
+    return (3 * np.asarray(perm, dtype=np.int64)[:, None] + np.arange(3)).ravel()
+
+
+class _OrderedFactors:
+    """SuperLU's factors of a stiffness matrix with its unknowns in `nested_dissection`'s
+    order; `solve` takes and returns vectors in the matrix's own order."""
+
+    def __init__(self, K: sp.spmatrix, threshold: float) -> None:
+        self.order = nested_dissection(K)
+        self.shape = K.shape
+        csr = K.tocsr()
+        self.lu = spla.splu(
+            csr[self.order][:, self.order].tocsc(), diag_pivot_thresh=threshold, **SPLU_OPTIONS
+        )
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        x = np.empty_like(b)
+        x[self.order] = self.lu.solve(b[self.order])
+        return x
 
 
 def rigid_body_modes(points: np.ndarray) -> np.ndarray:
@@ -265,7 +306,7 @@ class LinearSolver:
         with warnings.catch_warnings():
             warnings.simplefilter("error", spla.MatrixRankWarning)
             try:
-                self._factor = spla.splu(K.tocsc(), diag_pivot_thresh=threshold, **SPLU_OPTIONS)
+                self._factor = _OrderedFactors(K, threshold)
             except (RuntimeError, spla.MatrixRankWarning) as exc:
                 raise SolverError(f"the stiffness matrix is singular ({exc})") from exc
         return self._factor.solve(b), time.perf_counter() - t0, 0
