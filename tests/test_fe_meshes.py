@@ -4,8 +4,8 @@ meshes that touch but stay apart, and a block's faces as a surface of the model.
 import numpy as np
 import pytest
 
-from vsurgery.fe.elements import ELEMENT_TYPES
 from vsurgery.errors import ModelError
+from vsurgery.fe.elements import ELEMENT_TYPES
 from vsurgery.fe.meshes import block_surface, box, element_volumes, stack, weld
 from vsurgery.fe.model import ElementBlock
 
