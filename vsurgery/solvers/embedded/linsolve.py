@@ -135,9 +135,9 @@ class _OrderedFactors:
     order; `solve` takes and returns vectors in the matrix's own order."""
 
     def __init__(self, K: sp.spmatrix, threshold: float) -> None:
-        self.order = nested_dissection(K)
+        csr = K.tocsr()  # the tangent comes as 3 x 3 blocks: converted once, not twice
+        self.order = nested_dissection(csr)
         self.shape = K.shape
-        csr = K.tocsr()
         self.lu = spla.splu(
             csr[self.order][:, self.order].tocsc(), diag_pivot_thresh=threshold, **SPLU_OPTIONS
         )
