@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vsurgery.io import atomic_write_bytes
+from vsurgery.io import atomic_write_bytes, create_once
 
 CACHE_ENV = "VSURGERY_CACHE_DIR"
 
@@ -52,17 +52,38 @@ def cache_path(name: str, key: str) -> Path:
 def cached_arrays(
     name: str, key: str, compute: Callable[[], dict[str, np.ndarray]]
 ) -> dict[str, np.ndarray]:
-    """Return the arrays stored under `name`-`key`, computing and storing them if absent."""
+    """Return the arrays stored under `name`-`key`, computing and storing them if absent.
+
+    Where two processes compute one entry at once (a study's workers, the suite's), the
+    first stored is what both return: a computation that is not deterministic (fTetWild's
+    meshes differ from run to run in a few elements) must not give one process two
+    versions of an entry, its own and, read later, the other's."""
     path = cache_path(name, key)
-    if path.is_file():
-        try:
-            with np.load(path) as stored:
-                return {k: stored[k] for k in stored.files}
-        except (OSError, ValueError, zipfile.BadZipFile):
-            pass  # damaged: compute again
+    stored = _load(path)
+    if stored is not None:
+        return stored
     arrays = compute()
     buffer = io.BytesIO()
     np.savez(buffer, **arrays)
-    with contextlib.suppress(OSError):  # a read-only home gets the result, only not kept
+    try:
+        if create_once(path, buffer.getvalue()):
+            return arrays
+    except OSError:  # a read-only home gets the result, only not kept
+        return arrays
+    stored = _load(path)  # another process stored it first
+    if stored is not None:
+        return stored
+    with contextlib.suppress(OSError):  # theirs is damaged: ours replaces it
         atomic_write_bytes(path, buffer.getvalue())
     return arrays
+
+
+def _load(path: Path) -> dict[str, np.ndarray] | None:
+    """The arrays stored at `path`, or None if there is none or it is damaged."""
+    if not path.is_file():
+        return None
+    try:
+        with np.load(path) as stored:
+            return {k: stored[k] for k in stored.files}
+    except (OSError, ValueError, zipfile.BadZipFile):
+        return None

@@ -11,7 +11,9 @@ same parent removes the staging folders of runs that were killed. A folder vsurg
 holds `MARKER`; a folder that holds other files is never replaced. Files and folders get
 the modes the umask gives (0644 and 0755 under umask 022).
 
-`atomic_write` writes one file through a temporary file and a rename.
+`atomic_write` writes one file through a temporary file and a rename; `create_once` writes
+one only if none is there (the cache's entries: the first writer's is the one every reader
+gets).
 """
 
 from __future__ import annotations
@@ -85,6 +87,32 @@ def atomic_write(path: str | Path, write: Callable[[Path], object]) -> Path:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def create_once(path: str | Path, data: bytes) -> bool:
+    """Write `data` to `path` unless a file is there already; return whether it was written.
+
+    The file appears whole or not at all (written beside it, then hard-linked into place,
+    which fails if another writer got there first). Where the file system has no hard
+    links it is renamed into place, replacing what a concurrent writer left."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.chmod(tmp, 0o666 & ~umask())  # mkstemp makes it 0600
+        try:
+            os.link(tmp, path)
+        except FileExistsError:
+            return False
+        except OSError as exc:
+            if exc.errno not in (errno.EPERM, errno.EOPNOTSUPP, errno.EXDEV, errno.EMLINK):
+                raise
+            os.replace(tmp, path)
+        return True
+    finally:
+        Path(tmp).unlink(missing_ok=True)
 
 
 def write_json(path: str | Path, data: Any) -> Path:
