@@ -3,7 +3,7 @@
 #
 #   ./run.sh study [OUT] [--full]   the reference study on the shipped wrist, to its report
 #                            (default OUT: out/study; --full: the study's 1.8 mm meshes)
-#   ./run.sh test [ARGS]     the test suite (ARGS go to pytest)
+#   ./run.sh test [ARGS]     the test suite, one worker a core (ARGS go to pytest)
 #   ./run.sh lock            refresh requirements.lock to the newest releases, run the
 #                            suite on them in a new venv, and keep the new lock only if it passes
 #   ./run.sh latest [ARGS]   run the suite on the newest releases (a scratch venv), and list
@@ -21,6 +21,9 @@ lock="$here/requirements.lock"
 python=${PYTHON:-python3}
 # The repository's own distributions, installed editable over the locked packages.
 local_dists=(-e ".[test]" -e plugins/wrist -e implants/fca-plates)
+# The suite's pytest-xdist workers: one a core, at most four (each may hold a wrist model
+# of a few GiB); pytest's ARGS come after, so that `-n 0` runs it in one process.
+parallel=(-n auto --maxprocesses 4)
 
 say() { printf 'run.sh: %s\n' "$*" >&2; }
 
@@ -102,7 +105,7 @@ suite_on_newest() {
   changes=$(diff <(versions "$lock") <(versions "$lock.new") | sed -n 's/^</  locked:/p; s/^>/  newest:/p' || true)
   say "what the newest releases change from requirements.lock:${changes:+$'\n'}${changes:-  nothing}"
   local status=0
-  "$scratch/bin/python" -m pytest "$@" || status=$?
+  "$scratch/bin/python" -m pytest "${parallel[@]}" "$@" || status=$?
   return $status
 }
 
@@ -121,7 +124,7 @@ case "$job" in
   test)
     debian_packages chromium
     setup
-    exec "$venv/bin/python" -m pytest "$@"
+    exec "$venv/bin/python" -m pytest "${parallel[@]}" "$@"
     ;;
   lock)
     debian_packages

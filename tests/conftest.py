@@ -18,10 +18,12 @@ from vsurgery.plugins.registry import Registry
 
 # A cache of this session only: the tests compute what they check, and leave no files (it
 # is removed when the session ends). VSURGERY_TEST_CACHE_DIR keeps one between sessions
-# while developing (meshes take minutes).
+# while developing (meshes take minutes). pytest-xdist's workers (``-n``) inherit the
+# controller's environment, so they share its cache, and it alone removes it (entries are
+# written by rename: two workers meshing one bone at once each write a whole entry).
 if os.environ.get("VSURGERY_TEST_CACHE_DIR"):
     os.environ["VSURGERY_CACHE_DIR"] = os.environ["VSURGERY_TEST_CACHE_DIR"]
-else:
+elif not os.environ.get("PYTEST_XDIST_WORKER"):
     os.environ["VSURGERY_CACHE_DIR"] = tempfile.mkdtemp(prefix="vsurgery-test-cache-")
     atexit.register(shutil.rmtree, os.environ["VSURGERY_CACHE_DIR"], ignore_errors=True)
 
