@@ -1,0 +1,70 @@
+"""The healthy wrist solved by the embedded solver and read joint by joint (issue 12), at the
+suite's coarse mesh (`coarse_settings`) and a tenth of the grip, ramped in increments of
+half of it: the full grip takes 15 to 20 minutes at this mesh (docs/evaluation.md), this
+5 to 6 beside another solve (5 increments, 32 Newton iterations; with the grip's own
+increments, a tenth of the step, 9 and 44, and the same load shares to 0.01 points). Its load shares are checked
+against the study's literature values, as the study checks its own model."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import replace
+
+import pytest
+from vsurgery_wrist import GRIP_FORCES_N
+
+from vsurgery.model.build import build_model
+from vsurgery.plugins.manager import get_plugin_manager
+from vsurgery.plugins.registry import Registry
+from vsurgery.report.evaluation import equilibrium_error, evaluate
+
+#: The study's cadaver figures for the healthy wrist, percent (its acceptance threshold:
+#: 10 points): radius / ulna, and radioscaphoid / radiolunate / TFCC.
+LITERATURE = {
+    "radius_ulna": {"radius": 80.0, "ulna": 20.0},
+    "carpus": {"radioscaphoid": 50.0, "radiolunate": 35.0, "TFCC": 15.0},
+}
+SCALE = 0.1
+
+
+@pytest.fixture(scope="module")
+def healthy_grip(healthy_construct, coarse_settings):
+    """(built model, solution, evaluation) of the healthy wrist under a tenth of the grip."""
+    registry = Registry(get_plugin_manager(autoload=True))
+    settings = replace(coarse_settings, load_scale=SCALE)
+    built = build_model(healthy_construct, registry, "max-grip", settings=settings)
+    [step] = built.model.steps
+    half = 0.5 * step.time
+    step = replace(step, initial_increment=half, maximum_increment=half)
+    built = replace(built, model=replace(built.model, steps=(step,)))
+    solution = registry.solver("embedded").solve(built.model, registry=registry)
+    return built, solution, evaluate(built, solution)
+
+
+def test_the_solve_converges_in_equilibrium_with_its_dampers_settled(healthy_grip):
+    built, solution, evaluation = healthy_grip
+    assert evaluation["solver"]["name"] == "embedded" and evaluation["solver"]["converged"]
+    assert solution.increments[-1].converged and solution.increments[-1].time == 1.0
+    assert equilibrium_error(built.model, solution) == evaluation["equilibrium_error"] < 0.005
+    # The dampers that hold the carpus until its joints close carry (almost) nothing at the
+    # end: the last increment's stabilisation energy is under 0.05% of the strain energy.
+    [*_, last] = (line for line in solution.log if re.match(r"step '.*' increment \d+:", line))
+    share = float(re.search(r"stabilisation energy ([0-9.]+)%", last).group(1))
+    assert share < 0.05, last
+
+
+def test_the_forearm_carries_the_grip_as_the_literature_says(healthy_grip):
+    _, _, evaluation = healthy_grip
+    shares, detail = evaluation["load_share"], evaluation["load_share_detail"]
+    for group, literature in LITERATURE.items():
+        assert set(shares[group]) == set(literature)
+        assert sum(shares[group].values()) == pytest.approx(100.0, abs=1e-9)
+        for name, percent in literature.items():
+            assert abs(shares[group][name] - percent) <= 10.0, (group, shares[group])
+        assert detail[group]["passed"], detail[group]
+    # Along the forearm the radius and ulna carry most of the metacarpals' push; the rest
+    # goes to the guides that let each metacarpal slide only along its own axis, which
+    # leans off the forearm's (80% of it on the coarse wrist).
+    forearm = sum(detail["radius_ulna"]["axial_force_N"].values())
+    applied = SCALE * sum(GRIP_FORCES_N.values())
+    assert 0.7 * applied < forearm < applied
