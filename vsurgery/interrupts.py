@@ -21,6 +21,12 @@ from __future__ import annotations
 
 import _thread
 import contextlib
+
+# _decimal (which scipy.optimize imports) prints "mpd_setminalloc: ignoring request to
+# set MPD_MINALLOC a second time" to stderr when it is set up again after a first set-up
+# was cut short: a run interrupted while scipy.optimize was being imported printed that
+# line before its own one. Imported here, it is set up before any run can be stopped.
+import decimal  # noqa: F401
 import os
 import signal
 import sys
