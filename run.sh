@@ -22,7 +22,9 @@ python=${PYTHON:-python3}
 # The repository's own distributions, installed editable over the locked packages.
 local_dists=(-e ".[test]" -e plugins/wrist -e implants/fca-plates)
 # The suite's pytest-xdist workers: one a core, at most four (each may hold a wrist model
-# of a few GiB); pytest's ARGS come after, so that `-n 0` runs it in one process.
+# of a few GiB); pytest's ARGS come after, so that `-n 0` runs it in one process. Each
+# worker's BLAS keeps to one thread, so that the workers do not share the cores with
+# OpenBLAS threads that spin while they wait.
 parallel=(-n auto --maxprocesses 4)
 
 say() { printf 'run.sh: %s\n' "$*" >&2; }
@@ -105,7 +107,7 @@ suite_on_newest() {
   changes=$(diff <(versions "$lock") <(versions "$lock.new") | sed -n 's/^</  locked:/p; s/^>/  newest:/p' || true)
   say "what the newest releases change from requirements.lock:${changes:+$'\n'}${changes:-  nothing}"
   local status=0
-  "$scratch/bin/python" -m pytest "${parallel[@]}" "$@" || status=$?
+  OPENBLAS_NUM_THREADS=${OPENBLAS_NUM_THREADS:-1} "$scratch/bin/python" -m pytest "${parallel[@]}" "$@" || status=$?
   return $status
 }
 
@@ -124,7 +126,7 @@ case "$job" in
   test)
     debian_packages chromium
     setup
-    exec "$venv/bin/python" -m pytest "${parallel[@]}" "$@"
+    OPENBLAS_NUM_THREADS=${OPENBLAS_NUM_THREADS:-1} exec "$venv/bin/python" -m pytest "${parallel[@]}" "$@"
     ;;
   lock)
     debian_packages
