@@ -22,10 +22,10 @@ python=${PYTHON:-python3}
 # The repository's own distributions, installed editable over the locked packages.
 local_dists=(-e ".[test]" -e plugins/wrist -e implants/fca-plates)
 # The suite's pytest-xdist workers: one a core, at most four (each may hold a wrist model
-# of a few GiB); pytest's ARGS come after, so that `-n 0` runs it in one process. Each
-# worker's BLAS keeps to one thread, so that the workers do not share the cores with
-# OpenBLAS threads that spin while they wait.
-parallel=(-n auto --maxprocesses 4)
+# of a few GiB), the tests of one xdist_group on one worker; pytest's ARGS come after, so
+# that `-n 0` runs it in one process. Each worker's BLAS keeps to one thread, so that the
+# workers do not share the cores with OpenBLAS threads that spin while they wait.
+parallel=(-n auto --maxprocesses 4 --dist loadgroup)
 
 say() { printf 'run.sh: %s\n' "$*" >&2; }
 

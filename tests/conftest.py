@@ -28,6 +28,12 @@ elif not os.environ.get("PYTEST_XDIST_WORKER"):
     atexit.register(shutil.rmtree, os.environ["VSURGERY_CACHE_DIR"], ignore_errors=True)
 
 
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Run the tests marked ``minutes`` first: collected last, the wrist solve ran alone on
+    one worker for its last five minutes while the other had nothing left to do."""
+    items.sort(key=lambda item: item.get_closest_marker("minutes") is None)
+
+
 @pytest.fixture
 def plugin_manager() -> PluginManager:
     """A new manager with the built-in plugins only (no installed distributions)."""
