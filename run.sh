@@ -3,7 +3,7 @@
 #
 #   ./run.sh study [OUT] [--full]   the reference study on the shipped wrist, to its report
 #                            (default OUT: out/study; --full: the study's 1.8 mm meshes)
-#   ./run.sh test [ARGS]     the test suite, one worker a core (ARGS go to pytest)
+#   ./run.sh test [ARGS]     the test suite (ARGS go to pytest)
 #   ./run.sh lock            refresh requirements.lock to the newest releases, run the
 #                            suite on them in a new venv, and keep the new lock only if it passes
 #   ./run.sh latest [ARGS]   run the suite on the newest releases (a scratch venv), and list
@@ -21,11 +21,6 @@ lock="$here/requirements.lock"
 python=${PYTHON:-python3}
 # The repository's own distributions, installed editable over the locked packages.
 local_dists=(-e ".[test]" -e plugins/wrist -e implants/fca-plates)
-# The suite's pytest-xdist workers: one a core, at most four (each may hold a wrist model
-# of a few GiB), the tests of one xdist_group on one worker; pytest's ARGS come after, so
-# that `-n 0` runs it in one process. Each worker's BLAS keeps to one thread, so that the
-# workers do not share the cores with OpenBLAS threads that spin while they wait.
-parallel=(-n auto --maxprocesses 4 --dist loadgroup)
 
 say() { printf 'run.sh: %s\n' "$*" >&2; }
 
@@ -107,7 +102,7 @@ suite_on_newest() {
   changes=$(diff <(versions "$lock") <(versions "$lock.new") | sed -n 's/^</  locked:/p; s/^>/  newest:/p' || true)
   say "what the newest releases change from requirements.lock:${changes:+$'\n'}${changes:-  nothing}"
   local status=0
-  OPENBLAS_NUM_THREADS=${OPENBLAS_NUM_THREADS:-1} "$scratch/bin/python" -m pytest "${parallel[@]}" "$@" || status=$?
+  "$scratch/bin/python" -m pytest "$@" || status=$?
   return $status
 }
 
@@ -126,7 +121,7 @@ case "$job" in
   test)
     debian_packages chromium
     setup
-    OPENBLAS_NUM_THREADS=${OPENBLAS_NUM_THREADS:-1} exec "$venv/bin/python" -m pytest "${parallel[@]}" "$@"
+    exec "$venv/bin/python" -m pytest "$@"
     ;;
   lock)
     debian_packages

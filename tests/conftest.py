@@ -18,20 +18,12 @@ from vsurgery.plugins.registry import Registry
 
 # A cache of this session only: the tests compute what they check, and leave no files (it
 # is removed when the session ends). VSURGERY_TEST_CACHE_DIR keeps one between sessions
-# while developing (meshes take minutes). pytest-xdist's workers (``-n``) inherit the
-# controller's environment, so they share its cache, and it alone removes it (entries are
-# written by rename: two workers meshing one bone at once each write a whole entry).
+# while developing (meshes take minutes).
 if os.environ.get("VSURGERY_TEST_CACHE_DIR"):
     os.environ["VSURGERY_CACHE_DIR"] = os.environ["VSURGERY_TEST_CACHE_DIR"]
-elif not os.environ.get("PYTEST_XDIST_WORKER"):
+else:
     os.environ["VSURGERY_CACHE_DIR"] = tempfile.mkdtemp(prefix="vsurgery-test-cache-")
     atexit.register(shutil.rmtree, os.environ["VSURGERY_CACHE_DIR"], ignore_errors=True)
-
-
-def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
-    """Run the tests marked ``minutes`` first: collected last, the wrist solve ran alone on
-    one worker for its last five minutes while the other had nothing left to do."""
-    items.sort(key=lambda item: item.get_closest_marker("minutes") is None)
 
 
 @pytest.fixture

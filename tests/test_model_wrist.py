@@ -421,7 +421,6 @@ def test_unknown_load_cases_and_mesh_sizes_are_refused(healthy_construct):
         registry.load_case("push-up").resolve({"extension": 90.0})
 
 
-@pytest.mark.minutes
 @pytest.mark.skipif(calculix.find_ccx() is None, reason="ccx is not installed")
 def test_ccx_solves_the_dorsal_grip_deck_to_its_first_increment(
     coarse_model, fca_constructs, monkeypatch

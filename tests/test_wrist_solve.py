@@ -28,9 +28,6 @@ LITERATURE = {
 }
 SCALE = 0.1
 
-#: Run first, and both tests on one worker, which solves the wrist once for them.
-pytestmark = [pytest.mark.minutes, pytest.mark.xdist_group("wrist-solve")]
-
 
 @pytest.fixture(scope="module")
 def healthy_grip(healthy_construct, coarse_settings):
