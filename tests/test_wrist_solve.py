@@ -5,7 +5,7 @@ half of it: the full grip takes 15 to 20 minutes at this mesh (docs/evaluation.m
 increments, a tenth of the step, 9 and 44, and the same load shares to 0.01 points). Its
 load shares are checked against the study's literature values, as the study checks its
 own model, but for the split between the two fossae, which the coarse mesh moves by 5
-points. The suite's 15 minutes hold no wrist solve (it runs in about 13 without one, and
+points. The suite's 15 minutes hold no wrist solve (it runs in 13 to 15 without one, and
 two pytest-xdist workers took 16.5 with it), so the module runs when
 VSURGERY_STUDY_TESTS=1 (`VSURGERY_STUDY_TESTS=1 ./run.sh test tests/test_wrist_solve.py`)."""
 
