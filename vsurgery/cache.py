@@ -54,8 +54,8 @@ def cached_arrays(
 ) -> dict[str, np.ndarray]:
     """Return the arrays stored under `name`-`key`, computing and storing them if absent.
 
-    Where two processes compute one entry at once (a study's workers, the suite's), the
-    first stored is what both return: a computation that is not deterministic (fTetWild's
+    Where two processes compute one entry at once (a study's workers), the first stored is
+    what both return: a computation that is not deterministic (fTetWild's
     meshes differ from run to run in a few elements) must not give one process two
     versions of an entry, its own and, read later, the other's."""
     path = cache_path(name, key)

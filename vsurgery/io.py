@@ -26,7 +26,7 @@ import json
 import os
 import shutil
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -76,16 +76,8 @@ def atomic_write(path: str | Path, write: Callable[[Path], object]) -> Path:
     `path` is left as it was. For writers that want a file name (meshio, numpy). The file
     gets the mode the umask gives, as a file opened for writing does."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        write(Path(tmp))
-        os.chmod(tmp, 0o666 & ~umask())  # mkstemp makes it 0600
+    with _written_beside(path, write) as tmp:
         os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return path
 
 
@@ -96,12 +88,7 @@ def create_once(path: str | Path, data: bytes) -> bool:
     which fails if another writer got there first). Where the file system has no hard
     links it is renamed into place, replacing what a concurrent writer left."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.chmod(tmp, 0o666 & ~umask())  # mkstemp makes it 0600
+    with _written_beside(path, lambda tmp: tmp.write_bytes(data)) as tmp:
         try:
             os.link(tmp, path)
         except FileExistsError:
@@ -110,7 +97,20 @@ def create_once(path: str | Path, data: bytes) -> bool:
             if exc.errno not in (errno.EPERM, errno.EOPNOTSUPP, errno.EXDEV, errno.EMLINK):
                 raise
             os.replace(tmp, path)
-        return True
+    return True
+
+
+@contextlib.contextmanager
+def _written_beside(path: Path, write: Callable[[Path], object]) -> Iterator[Path]:
+    """Yield a temporary file in `path`'s folder that `write` wrote, with the mode the umask
+    gives; it is removed afterwards unless it was moved into place."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        write(Path(tmp))
+        os.chmod(tmp, 0o666 & ~umask())  # mkstemp makes it 0600
+        yield Path(tmp)
     finally:
         Path(tmp).unlink(missing_ok=True)
 
