@@ -1,5 +1,6 @@
 """The embedded solver's linear solvers: choice by size, SuperLU on a nested-dissection
-order, AMG-CG on a 1e5 stiffness contrast, and singular systems as errors."""
+order, AMG-CG on a 1e5 stiffness contrast, GMRES on a kept factorisation, and singular
+systems as errors."""
 
 from __future__ import annotations
 
@@ -12,8 +13,11 @@ from vsurgery.errors import SolverError
 from vsurgery.fe.meshes import box
 from vsurgery.solvers.embedded.assembly import SMALL_STRAIN, Law, SolidAssembler, SolidBlock
 from vsurgery.solvers.embedded.linsolve import (
+    BUDGET,
+    CONVERGED,
     LinearSolver,
     choose_method,
+    gmres,
     nested_dissection,
     rigid_body_modes,
 )
@@ -112,3 +116,52 @@ def test_a_singular_system_is_a_solver_error():
     a = SolidAssembler(nodes, [block])
     with pytest.raises(SolverError, match="singular"):
         LinearSolver(nodes, "splu").solve(a.matrix(a.linear_data()), np.ones(3 * len(nodes)))
+
+
+def _unsymmetric_tangent(contrast: float, friction: float):
+    """The layered column's stiffness (`_layered_column`) with an unsymmetric part of
+    `friction` times its diagonal coupling each unknown to the next node's (a frictional
+    contact tangent is unsymmetric in the same way): (nodes, A as CSR, b)."""
+    nodes, A, b = _layered_column(contrast)
+    coupling = sp.diags(friction * A.diagonal()[:-3], 3, shape=A.shape)
+    return nodes, (A + coupling - coupling.T).tocsr(), b
+
+
+def test_gmres_on_an_older_matrix_s_factors_meets_the_true_residual():
+    # a Newton iteration's tangent and the next one's: the soft layer 30% stiffer, the
+    # friction coupling doubled
+    _, old, _ = _unsymmetric_tangent(1e5, 0.05)
+    _, new, b = _unsymmetric_tangent(1e5 / 1.3, 0.1)
+    lu = spla.splu(old.tocsc())
+    M = spla.LinearOperator(old.shape, matvec=lu.solve, dtype=float)
+    exact = spla.spsolve(new.tocsc(), b)
+    x, iterations, status = gmres(new, b, M, None, 1e-8, 100, 100)
+    assert status == CONVERGED and 1 < iterations < 100
+    assert np.linalg.norm(b - new @ x) <= 1e-8 * np.linalg.norm(b)
+    assert np.abs(x - exact).max() < 1e-5 * np.abs(exact).max()
+    # restarted every 3 iterations it gets there too: each restart starts from the true
+    # residual of the iterate reached
+    x3, _, status3 = gmres(new, b, M, None, 1e-8, 300, 3)
+    assert status3 == CONVERGED
+    assert np.linalg.norm(b - new @ x3) <= 1e-8 * np.linalg.norm(b)
+    # from a first guess as good as asked it takes no iteration
+    assert gmres(new, b, M, exact, 1e-6, 100, 100)[1:] == (0, CONVERGED)
+    # a budget too small is a budget reached, with the best iterate so far
+    x2, iterations2, status2 = gmres(new, b, M, None, 1e-8, 2, 100)
+    assert (iterations2, status2) == (2, BUDGET)
+    assert np.linalg.norm(b - new @ x2) < np.linalg.norm(b)
+
+
+def test_a_kept_factorisation_preconditions_the_next_unsymmetric_tangent():
+    nodes, old, b_old = _unsymmetric_tangent(1e5, 0.05)
+    _, new, b = _unsymmetric_tangent(1e5 / 1.3, 0.1)
+    solver = LinearSolver(nodes, "splu")
+    _, first = solver.solve(old, b_old, symmetric=False)
+    assert first.setup_seconds > 0 and first.iterations == 0
+    _, second = solver.solve(new, b, symmetric=False, rtol=1e-6)
+    assert second.setup_seconds == 0.0 and second.iterations > 0
+    assert second.residual <= 1e-6
+    # a tangent far from the kept one gets its own factorisation
+    _, far, b_far = _unsymmetric_tangent(1.0, 0.3)
+    _, third = solver.solve(far, b_far, symmetric=False, rtol=1e-8)
+    assert third.setup_seconds > 0 and third.residual < 1e-10

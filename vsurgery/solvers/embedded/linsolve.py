@@ -14,7 +14,7 @@ gradients beyond:
   its bones at 3.3 mm (362 004 DOF) in 29.1 and 26.4 s, plus 1 to 3 s for the ordering,
   where SuperLU's own minimum degree on K + K^T took 6.1, 9.3, 40.3 and 43.9 s to as many
   entries (65 to 80 M, 250 to 260 M), and its default column ordering with partial
-  pivoting 860 s at 213 000 DOF. A factorisation is kept and preconditions CG (GMRES
+  pivoting 860 s at 213 000 DOF. A factorisation is kept and preconditions CG (`gmres`
   for an unsymmetric tangent) on the next Newton iterations' matrices, and is renewed
   only when that needs more than `REUSE_ITERATIONS` iterations;
 - ``amg-cg``: pyamg smoothed aggregation on 3 x 3 blocks with the six rigid-body modes as
@@ -40,6 +40,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
@@ -54,15 +55,19 @@ DIRECT_LIMITS = {"pardiso": 400_000, "cholmod": 300_000, "splu": 400_000}
 SPLU_OPTIONS = {"permc_spec": "NATURAL", "options": {"SymmetricMode": True}}
 UNSYMMETRIC_PIVOT_THRESHOLD = 0.01
 
-#: The most Krylov iterations preconditioned by a kept factorisation before it is renewed.
-REUSE_ITERATIONS = 30
+#: The most Krylov iterations preconditioned by a kept factorisation before it is renewed
+#: (on the coarse wrist a GMRES iteration on the factors cost 0.12 s, a factorisation 5 to
+#: 9 s).
+REUSE_ITERATIONS = 60
 
 #: A relative residual above this (or ten times what was asked) after a solve means the
 #: matrix is singular.
 SINGULAR_RESIDUAL = 1e-4
 
-#: The most Krylov iterations of one solve with a fresh AMG hierarchy.
+#: The most Krylov iterations of one solve with a fresh AMG hierarchy, and how often GMRES
+#: restarts there.
 MAX_ITERATIONS = 2000
+AMG_RESTART = 100
 
 #: Strength-of-connection threshold of the AMG aggregation (see the module docstring).
 STRENGTH_THETA = 0.02
@@ -281,23 +286,12 @@ class LinearSolver:
             M = spla.LinearOperator(K.shape, matvec=self._factor.solve, dtype=float)
             if symmetric:
                 x, iterations, status = conjugate_gradients(K, b, M, x0, rtol, REUSE_ITERATIONS)
-                if status == CONVERGED:
-                    return x, 0.0, iterations
             else:
-                count = [0]
-                x, info = spla.gmres(
-                    K,
-                    b,
-                    x0=x0,
-                    rtol=rtol,
-                    restart=REUSE_ITERATIONS,
-                    maxiter=1,
-                    M=M,
-                    callback=lambda _: count.__setitem__(0, count[0] + 1),
-                    callback_type="pr_norm",
+                x, iterations, status = gmres(
+                    K, b, M, x0, rtol, REUSE_ITERATIONS, REUSE_ITERATIONS
                 )
-                if info == 0:
-                    return x, 0.0, count[0]
+            if status == CONVERGED:
+                return x, 0.0, iterations
         import warnings
 
         t0 = time.perf_counter()
@@ -395,23 +389,7 @@ class LinearSolver:
             M = self._with_bodies(M)
         if symmetric:
             return conjugate_gradients(A, rhs, M, x0, rtol, budget)
-        count = [0]
-
-        def callback(_):
-            count[0] += 1
-
-        y, info = spla.gmres(
-            A,
-            rhs,
-            x0=x0,
-            rtol=rtol,
-            restart=100,
-            maxiter=max(budget // 100, 1),
-            M=M,
-            callback=callback,
-            callback_type="pr_norm",
-        )
-        return y, count[0], CONVERGED if info == 0 else BUDGET
+        return gmres(A, rhs, M, x0, rtol, budget, AMG_RESTART)
 
     def _with_bodies(self, amg) -> spla.LinearOperator:
         """Return the preconditioner `amg` plus the coarse correction in the bodies' rigid
@@ -496,3 +474,67 @@ def conjugate_gradients(
         p += z
         rz = rz_next
     return x, budget, BUDGET
+
+
+def gmres(
+    A: sp.spmatrix,
+    b: np.ndarray,
+    M,
+    x0: np.ndarray | None,
+    rtol: float,
+    budget: int,
+    restart: int,
+) -> tuple[np.ndarray, int, str]:
+    """Solve A x = b by GMRES right-preconditioned by `M` (Saad, Iterative Methods for
+    Sparse Linear Systems, 2nd ed., algorithm 9.5), restarted every `restart` iterations,
+    to |b - A x| <= `rtol` |b|; return (x, iterations, status): `CONVERGED` or `BUDGET`
+    (`budget` iterations did not reach it).
+
+    Preconditioned on the right, GMRES minimises the true residual over x0 + M K_j(A M), so
+    the residual it watches is the one asked for. SciPy's `gmres` preconditions on the
+    left and watches |M (b - A x)|: with the factors of an older matrix as M (a kept
+    factorisation) that met its goal on the wrist's tangents while |b - A x| was 49
+    times too large, and the solve was counted a failure.
+    """
+    x = np.zeros_like(b) if x0 is None else np.array(x0, dtype=float)
+    goal = rtol * float(np.linalg.norm(b))
+    r = b - A @ x if x0 is not None else b.copy()
+    beta = float(np.linalg.norm(r))
+    iterations = 0
+    while beta > goal:
+        if iterations >= budget:
+            return x, iterations, BUDGET
+        m = min(restart, budget - iterations)
+        V = np.zeros((m + 1, len(b)))  # orthonormal basis of the Krylov space of A M
+        H = np.zeros((m + 1, m))  # the Hessenberg matrix, turned triangular by rotations
+        rotations = np.zeros((m, 2))
+        g = np.zeros(m + 1)  # the rotated right-hand side beta e_1; |g[j + 1]| = |r_j|
+        V[0] = r / beta
+        g[0] = beta
+        for j in range(m):
+            w = A @ (M @ V[j])
+            for _ in range(2):  # classical Gram-Schmidt, twice (as good as modified)
+                h = V[: j + 1] @ w
+                w -= h @ V[: j + 1]
+                H[: j + 1, j] += h
+            H[j + 1, j] = float(np.linalg.norm(w))
+            if H[j + 1, j] > 0:
+                V[j + 1] = w / H[j + 1, j]
+            for i, (c, s) in enumerate(rotations[:j]):
+                H[i, j], H[i + 1, j] = c * H[i, j] + s * H[i + 1, j], c * H[i + 1, j] - s * H[i, j]
+            norm = float(np.hypot(H[j, j], H[j + 1, j]))
+            if norm == 0:  # A M is singular on the Krylov space: no iterate gets closer
+                return x, iterations, BUDGET
+            c, s = H[j, j] / norm, H[j + 1, j] / norm
+            rotations[j] = c, s
+            H[j, j], H[j + 1, j] = norm, 0.0
+            g[j], g[j + 1] = c * g[j], -s * g[j]
+            iterations += 1
+            if abs(g[j + 1]) <= goal:  # also where A M V[j] lay in the basis (H[j + 1, j] = 0)
+                break
+        k = j + 1
+        y = sla.solve_triangular(H[:k, :k], g[:k])
+        x += M @ (y @ V[:k])  # M applied once more rather than M V kept: half the memory
+        r = b - A @ x  # the true residual, free of the recurrence's rounding
+        beta = float(np.linalg.norm(r))
+    return x, iterations, CONVERGED
