@@ -92,9 +92,12 @@ def test_the_column_takes_both_steps(solved):
         ("Base", (2,)), ("Corner", (0, 1)), ("Edge", (1,))
     ]  # fmt: skip
     assert second.pressures == () and first.pressures != ()
-    np.testing.assert_allclose(column.reactions["Corner"], [-45.0, -22.5, 0], atol=1e-6)
-    np.testing.assert_allclose(column.reactions["Edge"], [0, 22.5, 0], atol=1e-6)
-    np.testing.assert_allclose(column.reactions["Base"], [0, 0, 0], atol=1e-6)
+    # to a tenth of the solver's force tolerance (1e-4 of the load): the increments after
+    # the first are solved on the kept factorisation to a relative residual of 1e-3 and
+    # corrected once (measured: 8e-6 N)
+    np.testing.assert_allclose(column.reactions["Corner"], [-45.0, -22.5, 0], atol=4.5e-4)
+    np.testing.assert_allclose(column.reactions["Edge"], [0, 22.5, 0], atol=4.5e-4)
+    np.testing.assert_allclose(column.reactions["Base"], [0, 0, 0], atol=4.5e-4)
     assert {i.step for i in column.increments} == {"step-1", "step-2"}
 
 
@@ -260,7 +263,8 @@ def test_a_punch_held_only_by_contact_under_a_force(solved, tmp_path):
     # Equilibrium: the block's base and the contact carry the 20 N
     model, punch = solved["calculix-punch-force-c3d8.inp"]
     assert all(i.converged for i in punch.increments)
-    np.testing.assert_allclose(punch.reactions["BASE"], [0, 0, 20.0], atol=1e-4)
+    # to a tenth of the solver's force tolerance (measured: 1.3e-4 N)
+    np.testing.assert_allclose(punch.reactions["BASE"], [0, 0, 20.0], atol=2e-4)
     assert punch.contact["contact-483"].normal_force == pytest.approx(20.0, rel=1e-4)
     top = model.node_set("PTOP")
     assert np.ptp(punch.displacement[top, 2]) < 1e-9  # the equations keep the top flat
@@ -280,7 +284,8 @@ def test_a_punch_free_to_tilt_under_a_force():
     model = parse_deck(spread)
     assert model.equations == ()
     punch = solve(model)
-    np.testing.assert_allclose(punch.reactions["BASE"], [0, 0, 20.0], atol=1e-4)
+    # to a tenth of the solver's force tolerance (measured: 1.3e-4 N)
+    np.testing.assert_allclose(punch.reactions["BASE"], [0, 0, 20.0], atol=2e-4)
     assert punch.contact["contact-483"].normal_force == pytest.approx(20.0, rel=1e-4)
     top = model.node_set("PTOP")
     corners = top[np.argsort(model.nodes[top, 0] + 1e-3 * model.nodes[top, 1])[[0, -1]]]

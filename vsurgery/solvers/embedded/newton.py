@@ -32,9 +32,16 @@ ENERGY_TOLERANCE = 1e-8
 #: went round a cycle of three iterates, all within the force tolerance, without meeting
 #: the energy criterion.
 DISPLACEMENT_TOLERANCE = 1e-2
-#: The range of relative residuals a Newton correction after the first is solved to by
-#: an iterative linear solver (`forcing`).
-LINEAR_RTOL = (1e-6, 1e-3)
+#: The relative residual a Newton correction is solved to by an iterative linear solver
+#: (an inexact Newton method; Eisenstat & Walker, SIAM J. Sci. Comput. 17, 1996). What is
+#: left is the next iteration's to remove, and a thousandfold fall is more than a Newton
+#: iteration in the wrist's joints gives (3 to 50 times, as contact points switch):
+#: solving further only costs Krylov iterations. On the coarse healthy wrist, GMRES on the
+#: kept factorisation reached a tenth of the force tolerance (relative residuals of 2e-5
+#: to 1e-3) in 6 to 64 iterations, and an increment's first correction, at 1e-8, in 55 to
+#: more than 80, where a fresh factorisation costs as much as about 60
+#: (docs/embedded-solver.md).
+LINEAR_RTOL = 1e-3
 #: After this many iterations the force tolerance is widened by `LATE_FORCE_FACTOR`, as
 #: CalculiX and Abaqus do (*CONTROLS: R_p = 0.02 in place of R_n = 0.005 after I_P = 9
 #: iterations): in closed joints the contact points at the rim keep switching, and the
@@ -59,6 +66,10 @@ class Diverged(Exception):
     """An increment that must be cut back, and why."""
 
 
+class Inverted(Diverged):
+    """An increment that turned an element inside out (its message names the element)."""
+
+
 def system(
     c: CompiledModel,
     progress: Progress,
@@ -77,7 +88,7 @@ def system(
     internal = (K_lin @ u.ravel()).reshape(-1, 3)
     f_nl, data_nl, j_min = c.assembler.nonlinear(u, tangent)
     if j_min <= 0:
-        raise Diverged(f"{c.assembler.inverted} turned inside out (J <= 0)")
+        raise Inverted(f"{c.assembler.inverted} turned inside out (J <= 0)")
     internal += f_nl
     progress.timer.add("assembly", t0)
     residual = internal - forces
@@ -206,7 +217,7 @@ def solve_increment(
         A, b = _apply_dirichlet(K, b, fixed, step_presc)
         t0 = time.perf_counter()
         # CG starts the first correction from the previous increment's, scaled to this
-        # increment's size; later corrections only need to reduce the residual (inexact
+        # increment's size; each correction only needs to reduce the residual (inexact
         # Newton): convergence is judged on the exact residual all the same
         guess = None
         if iteration == 1 and not predicted and progress.first_correction is not None:
@@ -219,7 +230,7 @@ def solve_increment(
             b,
             c.symmetric,
             x0=guess,
-            rtol=None if iteration == 1 else forcing(b[free], allowed * scale_force),
+            rtol=LINEAR_RTOL,
             truncate=True,
         )
         dq[fixed] = step_presc[fixed]  # exactly, whatever the iterative solve reached
@@ -295,16 +306,6 @@ def _touch_share(c: CompiledModel, u: np.ndarray, dq: np.ndarray, fixed: np.ndar
     return share
 
 
-def forcing(b: np.ndarray, tolerance: float) -> float:
-    """Return the relative residual a later Newton correction is solved to: what leaves
-    the linear residual at a tenth of the force `tolerance` (N), within [`LINEAR_RTOL`]
-    (an inexact Newton method: accuracy beyond what the force criterion can see only
-    costs Krylov iterations; on the wrist they were a third of the solve time)."""
-    low, high = LINEAR_RTOL
-    norm = float(np.linalg.norm(b))
-    return high if norm == 0 else min(high, max(low, 0.1 * tolerance / norm))
-
-
 def line_search(c: CompiledModel, progress: Progress, u, dq, fixed, s0, system_args):
     """Return (alpha, u, residual, tangent, extras) at u + alpha dq, the prescribed
     unknowns moved in full whatever alpha.
@@ -332,7 +333,7 @@ def line_search(c: CompiledModel, progress: Progress, u, dq, fixed, s0, system_a
     if state is not None and (s0 >= 0 or s_high <= 0 or abs(s_high) <= 0.8 * abs(s0)):
         return (1.0, *state)
     if s0 >= 0:
-        raise Diverged(f"{c.assembler.inverted} turned inside out (J <= 0)")
+        raise Inverted(f"{c.assembler.inverted} turned inside out (J <= 0)")
     low, s_low, high = 0.0, s0, 1.0
     kept = (abs(s_high), 1.0, state) if state is not None else None
     while high - low > 1e-3 and high > 0.1 + 1e-9:
@@ -354,7 +355,7 @@ def line_search(c: CompiledModel, progress: Progress, u, dq, fixed, s0, system_a
             high, s_high = alpha, s_alpha
             s_low *= 0.5
     if kept is None:
-        raise Diverged(
+        raise Inverted(
             f"{c.assembler.inverted} turned inside out (J <= 0) even at a tenth of the step"
         )
     return (kept[1], *kept[2])

@@ -68,7 +68,13 @@ from vsurgery.solvers.embedded.compiled import (
     compile_model,
 )
 from vsurgery.solvers.embedded.holding import holding
-from vsurgery.solvers.embedded.newton import MAX_ITERATIONS, Diverged, solve_increment, system
+from vsurgery.solvers.embedded.newton import (
+    MAX_ITERATIONS,
+    Diverged,
+    Inverted,
+    solve_increment,
+    system,
+)
 from vsurgery.solvers.solution import (
     ContactResult,
     Increment,
@@ -184,6 +190,7 @@ def run_step(
     dt_done = 0.0  # the last converged increment's, 0 until one has (no predictor)
     retry, cut = False, SETTLING_CUT
     failures = 0  # settling increments failed in a row
+    inversion = ""  # the last element turned inside out since the last converged increment
     settling_step = SETTLING_STEP_MM
     while t < step.time * (1 - 1e-12) or (
         c.viscous and c.stab_nodes.any() and not _settled(c, progress, u, u_last, forces)
@@ -252,8 +259,13 @@ def run_step(
             progress.say(
                 f"step {step.name!r}: increment to t = {t + dt:.4g} s failed ({why}); cutting back"
             )
+            if isinstance(why, Inverted):
+                inversion = f"; to t = {t + dt:.6g} s {why}"
             dt *= 0.25
             if dt < step.minimum_increment * (1 - 1e-9):
+                # what turned inside out on the way down is the likelier cause, where the
+                # smallest increment ended otherwise
+                earlier = "" if isinstance(why, Inverted) else inversion
                 raise _stopped(
                     c,
                     progress,
@@ -261,7 +273,7 @@ def run_step(
                     states,
                     f"step {step.name!r}: the increment to t = {t + 4 * dt:.6g} s did not "
                     f"converge even at the minimum increment {step.minimum_increment:g} s "
-                    f"({why}); the last converged state is at t = {t:.6g} s",
+                    f"({why}{earlier}); the last converged state is at t = {t:.6g} s",
                 ) from None
             continue
         share = _stab_share(c, u_new, anchor, stab, progress.solid_energy + work)
@@ -280,7 +292,7 @@ def run_step(
             guess = u_new
             continue
         guess = None
-        retry, failures = False, 0
+        retry, failures, inversion = False, 0, ""
         progress.solid_energy += work
         progress.internal = extras["internal"]
         u_last, u, states = u, u_new, states_new
