@@ -11,6 +11,7 @@ import scipy.sparse.linalg as spla
 
 from vsurgery.errors import SolverError
 from vsurgery.fe.meshes import box
+from vsurgery.solvers.embedded import linsolve
 from vsurgery.solvers.embedded.assembly import SMALL_STRAIN, Law, SolidAssembler, SolidBlock
 from vsurgery.solvers.embedded.linsolve import (
     BUDGET,
@@ -165,3 +166,22 @@ def test_a_kept_factorisation_preconditions_the_next_unsymmetric_tangent():
     _, far, b_far = _unsymmetric_tangent(1.0, 0.3)
     _, third = solver.solve(far, b_far, symmetric=False, rtol=1e-8)
     assert third.setup_seconds > 0 and third.residual < 1e-10
+
+
+def test_a_kept_factorisation_that_needed_many_iterations_is_renewed_before_it_fails(
+    monkeypatch,
+):
+    nodes, old, b_old = _unsymmetric_tangent(1e5, 0.05)
+    _, new, b = _unsymmetric_tangent(1e5 / 1.3, 0.1)
+    solver = LinearSolver(nodes, "splu")
+    solver.solve(old, b_old, symmetric=False)
+    _, reused = solver.solve(new, b, symmetric=False, rtol=1e-6)
+    _, again = solver.solve(new, b, symmetric=False, rtol=1e-6)
+    assert reused.setup_seconds == again.setup_seconds == 0.0
+    # with the bar below what that reuse needed, the solve after it factorises
+    monkeypatch.setattr(linsolve, "REFRESH_ITERATIONS", reused.iterations - 1)
+    solver = LinearSolver(nodes, "splu")
+    solver.solve(old, b_old, symmetric=False)
+    assert solver.solve(new, b, symmetric=False, rtol=1e-6)[1].setup_seconds == 0.0
+    _, renewed = solver.solve(new, b, symmetric=False, rtol=1e-6)
+    assert renewed.setup_seconds > 0 and renewed.iterations == 0

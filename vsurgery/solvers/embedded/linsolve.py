@@ -59,6 +59,9 @@ UNSYMMETRIC_PIVOT_THRESHOLD = 0.01
 #: (on the coarse wrist a GMRES iteration on the factors cost 0.12 s, a factorisation 5 to
 #: 9 s).
 REUSE_ITERATIONS = 60
+#: A kept factorisation that needed more Krylov iterations than this is renewed at the
+#: next solve, before it fails.
+REFRESH_ITERATIONS = 40
 
 #: A relative residual above this (or ten times what was asked) after a solve means the
 #: matrix is singular.
@@ -291,6 +294,8 @@ class LinearSolver:
                     K, b, M, x0, rtol, REUSE_ITERATIONS, REUSE_ITERATIONS
                 )
             if status == CONVERGED:
+                if iterations > REFRESH_ITERATIONS:  # drifting: the next solve factorises
+                    self._factor = None
                 return x, 0.0, iterations
         import warnings
 
