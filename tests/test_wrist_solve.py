@@ -1,8 +1,9 @@
 """The healthy wrist solved by the embedded solver and read joint by joint (issue 12), at the
 suite's coarse mesh (`coarse_settings`) and a tenth of the grip, ramped in increments of
-half of it: the full grip takes 15 to 20 minutes at this mesh (docs/evaluation.md), this
-5 to 6 beside another solve (5 increments, 32 Newton iterations; with the grip's own
-increments, a tenth of the step, 9 and 44, and the same load shares to 0.01 points). Its
+half of it: the full grip takes 7 to 12 minutes at this mesh (docs/evaluation.md), this
+under 4 beside another solve (5 increments, 31 Newton iterations; with the grip's own
+increments, a tenth of the step, 9 and 44 with the solver of 2026-12-24, and the same load
+shares to 0.01 points). Its
 load shares are checked against the study's literature values, as the study checks its
 own model, but for the split between the two fossae, which the coarse mesh moves by 5
 points. The suite's 15 minutes hold no wrist solve (it runs in 13 to 15 without one, and
@@ -33,7 +34,7 @@ SCALE = 0.1
 
 pytestmark = pytest.mark.skipif(
     os.environ.get("VSURGERY_STUDY_TESTS") != "1",
-    reason="a wrist solve of 5 minutes: set VSURGERY_STUDY_TESTS=1 to run it",
+    reason="a wrist solve of 4 minutes: set VSURGERY_STUDY_TESTS=1 to run it",
 )
 
 
