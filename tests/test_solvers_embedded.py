@@ -176,7 +176,7 @@ def test_a_tension_only_spring_chain_holds_bodies_through_stabilisation_then_alo
     assert solution.displacement[a, 0].mean() == pytest.approx(10 / 200, rel=5e-3)
     assert solution.displacement[b, 0].mean() == pytest.approx(10 / 200 + 10 / 80, rel=5e-3)
     # to a tenth of the solver's force tolerance (1e-4 of the load): Newton's corrections
-    # are solved on the kept factorisation to a relative residual of 1e-3 (measured: 2e-6 N)
+    # are solved on the kept factorisation to a relative residual of 1e-3 (measured: 1e-8 N)
     assert solution.reactions["ground"] == pytest.approx([-10.0, 0, 0], abs=1e-4)
     share = solution.diagnostics["stabilisation_energy_share"]
     assert 0 < share < 0.05
