@@ -110,7 +110,9 @@ class CompiledModel:
 
     nodes : (n, 3) mm, the reference coordinates after ``ADJUST``
     retained : (r,) the nodes that keep unknowns; slaves : (n,) bool, the tied ones
-    node_T : (n, r) the tie interpolation; T : (3 n, 3 r) u = T q, or None for u = q
+    node_T : (n, r) the tie interpolation; T : (3 n, 3 r) u = T q, or None for u = q, and
+        T_t its transpose, both of 3 x 3 blocks (a product of block matrices is an order of
+        magnitude faster than of their scalar forms: 0.08 against 1.1 s on the coarse wrist)
     frames : (n, 3, 3) each node's frame; dependents : (n, 3) bool, equations' dependents
     stab_nodes : (n,) bool, the nodes of bodies held only by contact or one-way springs;
         stab_stiffness : (n,) N/mm, their stabilisation; stab_groups : their nodes, by body
@@ -131,7 +133,8 @@ class CompiledModel:
     retained: np.ndarray
     slaves: np.ndarray
     node_T: sp.csr_matrix
-    T: sp.csr_matrix | None
+    T: sp.bsr_matrix | None
+    T_t: sp.bsr_matrix | None
     frames: np.ndarray
     dependents: np.ndarray
     stab_nodes: np.ndarray
@@ -146,11 +149,16 @@ class CompiledModel:
     def reduce(self, vector: np.ndarray) -> np.ndarray:
         """Return nodal vectors (n, 3) as the unknowns' (3 r,): T^T v."""
         flat = vector.ravel()
-        return flat if self.T is None else self.T.T @ flat
+        return flat if self.T is None else self.T_t @ flat
 
     def expand(self, reduced: np.ndarray) -> np.ndarray:
         """Return the unknowns (3 r,) as nodal vectors (n, 3): T q."""
         return (reduced if self.T is None else self.T @ reduced).reshape(-1, 3)
+
+    def reduce_matrix(self, K: sp.bsr_matrix) -> sp.bsr_matrix:
+        """Return a matrix (3 n, 3 n) over the nodes' components as one over the unknowns
+        (3 r, 3 r): T^T K T, of 3 x 3 blocks."""
+        return K if self.T is None else self.T_t @ (K @ self.T)
 
     def local(self, u: np.ndarray) -> np.ndarray:
         """Return the components (n, 3) of nodal vectors `u` (n, 3) in each node's frame."""
@@ -267,7 +275,8 @@ def compile_model(
         retained=retained,
         slaves=slaves,
         node_T=node_T,
-        T=T,
+        T=None if T is None else T.tobsr((3, 3)),
+        T_t=None if T is None else T.T.tobsr((3, 3)),
         frames=frames,
         dependents=dependents,
         stab_nodes=stab_nodes,

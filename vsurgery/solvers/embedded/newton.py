@@ -201,7 +201,7 @@ def solve_increment(
                     f"{force_error / (allowed * scale_force):.0f} times its tolerance, after "
                     f"{iteration - 1} iterations (largest in {c.part_at(_worst(c, R, free))})"
                 )
-        K = tangent if c.T is None else (c.T.T @ tangent @ c.T).tobsr((3, 3))
+        K = c.reduce_matrix(tangent)
         tangent = None  # only the reduced system is needed from here
         # the prescribed part of the correction: all of it on the first, none after
         step_presc = np.where(fixed, prescribed_q - c.local(u)[c.retained].ravel(), 0.0)
