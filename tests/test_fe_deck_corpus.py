@@ -263,8 +263,10 @@ def test_a_punch_held_only_by_contact_under_a_force(solved, tmp_path):
     # Equilibrium: the block's base and the contact carry the 20 N
     model, punch = solved["calculix-punch-force-c3d8.inp"]
     assert all(i.converged for i in punch.increments)
-    # to a tenth of the solver's force tolerance (measured: 1.3e-4 N)
-    np.testing.assert_allclose(punch.reactions["BASE"], [0, 0, 20.0], atol=2e-4)
+    # to the solver's force tolerance, 2e-3 N: where within it the inexact Newton iterations
+    # stop depends on their rounding (measured 1.3e-4 N, and 7.1e-4 N once the assembly
+    # summed the same terms in another order)
+    np.testing.assert_allclose(punch.reactions["BASE"], [0, 0, 20.0], atol=2e-3)
     assert punch.contact["contact-483"].normal_force == pytest.approx(20.0, rel=1e-4)
     top = model.node_set("PTOP")
     assert np.ptp(punch.displacement[top, 2]) < 1e-9  # the equations keep the top flat

@@ -103,14 +103,21 @@ def test_finite_strain_tangent_at_rest_is_the_small_strain_stiffness():
     assert abs(K - K0).max() < 1e-10 * abs(K0).max()
 
 
-def test_a_rigid_rotation_gives_no_finite_strain_stress():
+@pytest.mark.parametrize(
+    "law",
+    [Law(NEO_HOOKEAN, {"C10": 0.28, "D1": 0.15}), Law(SAINT_VENANT_KIRCHHOFF, STEEL)],
+    ids=["neo-hookean", "saint-venant-kirchhoff"],
+)
+def test_a_rigid_rotation_gives_no_finite_strain_stress(law):
     nodes, conn = box((1.0, 1.0, 1.0), (2, 2, 2), "C3D15")
-    a = assembler("C3D15", nodes, conn, Law(NEO_HOOKEAN, {"C10": 0.28, "D1": 0.15}))
+    a = assembler("C3D15", nodes, conn, law)
     c, s = np.cos(0.7), np.sin(0.7)
     R = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
     force, _, j_min = a.nonlinear(nodes @ R.T - nodes, tangent=False)
     assert j_min == pytest.approx(1.0)
-    assert np.abs(force).max() < 1e-12
+    # nothing but rounding: of forces of the size of the modulus times the 1 mm^2 faces
+    modulus = law.constants.get("E", 2 * law.constants.get("C10", 0.0))
+    assert np.abs(force).max() < 1e-12 * modulus
 
 
 def test_an_inverted_element_is_an_error_naming_it():
@@ -127,7 +134,6 @@ def test_assembled_matrices_hold_their_blocks_in_c_order():
     # cost 10 s instead of 3 s).
     nodes, conn = box((2.0, 1.0, 1.0), (2, 1, 1), "C3D10")
     a = assembler("C3D10", nodes, conn, Law(SMALL_STRAIN, STEEL))
-    data = a.linear_data()
-    assert data.flags.c_contiguous
-    half = a.empty_data() + np.arange(9.0).reshape(3, 3)
-    assert a.mirror(half).flags.c_contiguous
+    assert a.linear_data().flags.c_contiguous
+    svk = assembler("C3D10", nodes, conn, Law(SAINT_VENANT_KIRCHHOFF, STEEL))
+    assert svk.nonlinear(np.full(nodes.shape, 0.01))[1].flags.c_contiguous

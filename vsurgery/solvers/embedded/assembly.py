@@ -92,6 +92,11 @@ def reference_gradients(
     return G, det * shape.weights
 
 
+def _all_pairs(n_nodes: int) -> tuple[np.ndarray, np.ndarray]:
+    """The node pairs (a, b) of an element of `n_nodes` nodes, row by row."""
+    return np.divmod(np.arange(n_nodes * n_nodes), n_nodes)
+
+
 def _chunks(n: int, per_element_bytes: int) -> list[slice]:
     size = max(1, CHUNK_BYTES // max(per_element_bytes, 1))
     return [slice(i, min(i + size, n)) for i in range(0, n, size)]
@@ -151,12 +156,11 @@ def finite_strain(
     J = np.linalg.det(F)
     if not np.all(J > 0):
         return np.zeros((nc, nn, 3)), None, np.zeros((nc, nq, 3, 3)), J
-    Ff = F.reshape(-1, 3, 3)
-    if law.kind == NEO_HOOKEAN:
-        tau, c = constitutive.neo_hookean(Ff, law.constants["C10"], law.constants["D1"])
-    else:
+    if law.kind != NEO_HOOKEAN:
         lam, mu = constitutive.lame(law.constants["E"], law.constants["nu"])
-        tau, c = constitutive.saint_venant_kirchhoff(Ff, lam, mu)
+        return (*_saint_venant_kirchhoff(G, w, F, J, float(lam), float(mu), tangent), J)
+    Ff = F.reshape(-1, 3, 3)
+    tau, c = constitutive.neo_hookean(Ff, law.constants["C10"], law.constants["D1"])
     g = np.matmul(G, np.linalg.inv(F)).reshape(nc * nq, nn, 3)
     wf = w.reshape(-1)
     force = (wf[:, None, None] * (g @ tau)).reshape(nc, nq, nn, 3).sum(axis=1)  # tau symmetric
@@ -170,6 +174,44 @@ def finite_strain(
     Kg = (wf[:, None, None] * (g @ tau @ g.transpose(0, 2, 1))).reshape(nc, nq, nn, nn).sum(axis=1)
     K = Km.transpose(0, 1, 3, 2, 4) + Kg[..., None, None] * np.eye(3)
     return force, K, sigma, J
+
+
+def _saint_venant_kirchhoff(
+    G: np.ndarray, w: np.ndarray, F: np.ndarray, J: np.ndarray, lam: float, mu: float, tangent
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
+    """`finite_strain` of Saint Venant-Kirchhoff elements, the bones under NLGEOM, in the
+    reference configuration (deformation gradients `F`, their determinants `J`): with
+    P_a = F G_a and S = lambda tr(E) I + 2 mu E,
+    f_a = sum_q w F S G_a and
+    K_aibj = sum_q w [lambda P_ai P_bj + mu P_bi P_aj + mu (G_a . G_b) b_ij + (G_a . S G_b) d_ij],
+    b = F F^T: the general kernel's tangent (spatial moduli, Voigt matrices) in a quarter of
+    its products."""
+    nc, nq, nn, _ = G.shape
+    Ft = F.transpose(0, 1, 3, 2)
+    E = 0.5 * (Ft @ F - np.eye(3))
+    S = 2.0 * mu * E
+    S += lam * np.trace(E, axis1=2, axis2=3)[..., None, None] * np.eye(3)
+    GS = G @ S  # (nc, nq, nn, 3): (S G_a)^T
+    force = np.einsum("cq,cqaj->caj", w, GS @ Ft)
+    sigma = F @ S @ Ft / J[..., None, None]
+    if not tangent:
+        return force, None, sigma
+    P = G @ Ft  # (nc, nq, nn, 3): (F G_a)^T
+    X = (np.sqrt(w)[..., None, None] * P).reshape(nc, nq, nn * 3)
+    PP = np.ascontiguousarray(X.transpose(0, 2, 1)) @ X  # [a i, b j]: sum w P_ai P_bj
+    PP = np.ascontiguousarray(PP.reshape(nc, nn, 3, nn, 3).transpose(0, 1, 3, 2, 4))
+    K = lam * PP  # [a, b, i, j]
+    K += mu * PP.swapaxes(-1, -2)  # P_bi P_aj = P_aj P_bi
+    # the terms of a scalar per node pair times a tensor per Gauss point, in one product:
+    # sum_q (G_a . G_b) (mu w b) + (G_a . S G_b) (w I)
+    Gt = G.transpose(0, 1, 3, 2)
+    scalars = np.concatenate([G @ Gt, GS @ Gt], axis=1).reshape(nc, 2 * nq, nn * nn)
+    eye = np.broadcast_to(w[..., None, None] * np.eye(3), (nc, nq, 3, 3))
+    tensors = np.concatenate([(mu * w)[..., None, None] * (F @ Ft), eye], axis=1)
+    K += (
+        np.ascontiguousarray(scalars.transpose(0, 2, 1)) @ tensors.reshape(nc, 2 * nq, 9)
+    ).reshape(nc, nn, nn, 3, 3)
+    return force, K, sigma
 
 
 class SolidAssembler:
@@ -186,11 +228,11 @@ class SolidAssembler:
         self.blocks = blocks
         self.n_nodes = len(self.nodes)
         self.indptr, self.indices = self._pattern()
-        # element matrices are symmetric: only the node pairs a <= b are computed and
-        # scattered (55 of 100 for C3D10), the rest mirrored once at the end
-        self.pairs = {b.element_type: np.triu_indices(b.shape.n_nodes) for b in blocks}
+        # every node pair (a, b) of an element is scattered, both halves of the symmetric
+        # element matrix: mirroring a half afterwards, a gather over the whole matrix,
+        # cost twice as much on the coarse wrist (0.25 against 0.1 s an assembly)
+        self.pairs = {b.element_type: _all_pairs(b.shape.n_nodes) for b in blocks}
         self.slots = [self._slots(b.connectivity, self.pairs[b.element_type]) for b in blocks]
-        self._transpose, self._diagonal = self._mirror_map()
         self.inverted = ""  # the element `nonlinear` found turned inside out, for messages
         # reference gradients of the finite-strain elements are kept: they are re-used at
         # every Newton iteration and are few (cartilage layers)
@@ -243,29 +285,6 @@ class SolidAssembler:
             )
         return slots
 
-    def _mirror_map(self) -> tuple[np.ndarray, np.ndarray]:
-        """The slot of the transposed block of every slot (the pattern is symmetric), and
-        the slots of the diagonal blocks."""
-        n = self.n_nodes
-        numbered = sp.csr_matrix(
-            (np.arange(self.n_blocks, dtype=np.int64) + 1, self.indices, self.indptr), shape=(n, n)
-        )
-        transposed = numbered.T.tocsr()
-        transposed.sort_indices()
-        row_of = np.repeat(np.arange(n), np.diff(self.indptr))
-        return transposed.data - 1, np.flatnonzero(row_of == self.indices)
-
-    def mirror(self, half: np.ndarray) -> np.ndarray:
-        """Return full block data from data that holds each element pair (a, b), a <= b,
-        at the slot of (node a, node b) only: full[s] = half[s] + half[s']^T with s' the
-        transposed slot, diagonal blocks once."""
-        # C order, as the sparse kernels want it: a transposed view here made SciPy and
-        # pyamg copy the whole matrix (ravel) at every product and smoothing sweep.
-        full = np.ascontiguousarray(half[self._transpose].transpose(0, 2, 1))
-        full += half
-        full[self._diagonal] -= half[self._diagonal]
-        return full
-
     def empty_data(self) -> np.ndarray:
         """Return zeroed matrix data (n_blocks, 3, 3)."""
         return np.zeros((self.n_blocks, 3, 3))
@@ -296,7 +315,7 @@ class SolidAssembler:
                 )
                 K = small_strain_stiffness(G, w, lam, mu, self.pairs[block.element_type])
                 self.scatter(data, self.slots[k][part], K)
-        return self.mirror(data)
+        return data
 
     def nonlinear(
         self, u: np.ndarray, tangent: bool = True
@@ -322,10 +341,9 @@ class SolidAssembler:
                     self.inverted = f"element {block.element_ids[worst]} of {block.name}"
                     return force, data, j_min
                 np.add.at(force, conn.ravel(), f.reshape(-1, 3))
-                if tangent:
-                    a, b = self.pairs[block.element_type]
-                    self.scatter(data, self.slots[k][part], K[:, a, b])
-        return force, self.mirror(data) if tangent else None, j_min
+                if tangent:  # (nc, nn, nn, 3, 3) in the order of `_all_pairs`
+                    self.scatter(data, self.slots[k][part], K.reshape(len(conn), nn * nn, 3, 3))
+        return force, data, j_min
 
     def stresses(self, u: np.ndarray) -> list[np.ndarray]:
         """Return the Cauchy stress at the Gauss points of every block (ne, nq, 3, 3), MPa,
