@@ -126,6 +126,27 @@ def test_a_neo_hookean_wedge_bar_stretched_by_30_percent_matches_the_analytic_fo
     assert solution.reactions["end"][0] == pytest.approx(expected, rel=2e-5)
 
 
+@pytest.mark.parametrize("element", ["C3D10", "C3D20"])
+def test_a_linear_elastic_bar_stretched_by_30_percent_under_nlgeom_is_saint_venant_kirchhoff(
+    element,
+):
+    # Linear elasticity at finite strain is S = lambda tr(E) I + 2 mu E (as CalculiX takes
+    # *ELASTIC in an NLGEOM step). Free laterally, uniaxially: S_yy = 0 gives E_yy = -nu
+    # E_xx, so S_xx = E_young E_xx, and the force on the 1 mm^2 end is the first
+    # Piola-Kirchhoff stress F_xx S_xx = 1.3 x 1000 x (1.3^2 - 1) / 2 = 448.5 N.
+    nodes, conn, sets, material, step = _held_bar(element, stretch_mm=1.2, nlgeom=True)
+    model = FEModel(
+        nodes=nodes,
+        blocks=(ElementBlock("bar", element, conn),),
+        materials=(material,),
+        sections=(Section("bar", "m"),),
+        node_sets=tuple(sets),
+        steps=(step,),
+    )
+    solution = solve(model)
+    assert solution.reactions["end"][0] == pytest.approx(1.3 * 1000.0 * (1.3**2 - 1) / 2, rel=1e-6)
+
+
 def _two_blocks_on_springs(law: str, force_x: float, nlgeom: bool = True):
     """Blocks a (x in [2, 3]) and b (x in [5, 6]), 1 mm titanium cubes, chained to four
     fixed ground nodes at x = 0: four springs ground-a (50 N/mm each), four a-b (20 N/mm),

@@ -9,8 +9,10 @@ chunks so that the element matrices never all sit in memory at once.
 
 Linear-elastic elements under small strain use the isotropic closed form
 ``K_aibj = int lambda dNa_i dNb_j + mu dNa_j dNb_i + mu d_ij dNa_k dNb_k``; finite-strain
-elements (neo-Hookean, or linear elastic under NLGEOM as Saint Venant-Kirchhoff) use the
-total-Lagrangian tangent with spatial gradients (`constitutive`).
+elements use the total-Lagrangian tangent: neo-Hookean ones with spatial gradients and
+moduli (`constitutive`), linear-elastic ones under NLGEOM (Saint Venant-Kirchhoff, as
+CalculiX takes ``*ELASTIC`` in an NLGEOM step: S = lambda tr(E) I + 2 mu E) in the
+reference configuration, which needs a quarter of the products.
 """
 
 from __future__ import annotations
@@ -184,8 +186,8 @@ def _saint_venant_kirchhoff(
     P_a = F G_a and S = lambda tr(E) I + 2 mu E,
     f_a = sum_q w F S G_a and
     K_aibj = sum_q w [lambda P_ai P_bj + mu P_bi P_aj + mu (G_a . G_b) b_ij + (G_a . S G_b) d_ij],
-    b = F F^T: the general kernel's tangent (spatial moduli, Voigt matrices) in a quarter of
-    its products."""
+    b = F F^T: the tangent of the spatial form (moduli and Voigt matrices, as the
+    neo-Hookean elements take it) in a quarter of its products."""
     nc, nq, nn, _ = G.shape
     Ft = F.transpose(0, 1, 3, 2)
     E = 0.5 * (Ft @ F - np.eye(3))
@@ -229,8 +231,8 @@ class SolidAssembler:
         self.n_nodes = len(self.nodes)
         self.indptr, self.indices = self._pattern()
         # every node pair (a, b) of an element is scattered, both halves of the symmetric
-        # element matrix: mirroring a half afterwards, a gather over the whole matrix,
-        # cost twice as much on the coarse wrist (0.25 against 0.1 s an assembly)
+        # element matrix: on the coarse wrist, mirroring a half afterwards (a gather over
+        # the whole matrix) took 0.25 s an assembly, scattering the other half takes 0.05
         self.pairs = {b.element_type: _all_pairs(b.shape.n_nodes) for b in blocks}
         self.slots = [self._slots(b.connectivity, self.pairs[b.element_type]) for b in blocks]
         self.inverted = ""  # the element `nonlinear` found turned inside out, for messages

@@ -1,14 +1,12 @@
 """Compute stress and tangent moduli of the solid materials at integration points.
 
-Finite-strain laws take the deformation gradient F (m, 3, 3) and return the Kirchhoff
+The neo-Hookean law takes the deformation gradient F (m, 3, 3) and returns the Kirchhoff
 stress tau = J sigma (m, 3, 3), MPa, and the spatial moduli c (m, 3, 3, 3, 3), MPa, of the
 Lie derivative of tau, so that the tangent stiffness of a total-Lagrangian element is
 ``int_V0 (g c g + g tau g I) dV0`` with g the spatial shape-function gradients.
 
 - `neo_hookean`: W = C10 (I1bar - 3) + (J - 1)^2 / D1, the compressible form of Abaqus and
   CalculiX (``*HYPERELASTIC, NEO HOOKE``): mu = 2 C10, bulk modulus K = 2 / D1.
-- `saint_venant_kirchhoff`: S = lambda tr(E) I + 2 mu E, the linear-elastic material under
-  geometric nonlinearity, as CalculiX treats ``*ELASTIC`` in an NLGEOM step.
 
 `lame(E, nu)` converts Young's modulus and Poisson's ratio to (lambda, mu).
 """
@@ -50,23 +48,5 @@ def neo_hookean(F: np.ndarray, C10: np.ndarray, D1: np.ndarray) -> tuple[np.ndar
         - 2 / 3 * (np.einsum("mij,kl->mijkl", s, _I) + np.einsum("ij,mkl->mijkl", _I, s))
         + (J * (p + J * K))[..., None, None] * _II
         - (2 * J * p)[..., None, None] * _I4
-    )
-    return tau, c
-
-
-def saint_venant_kirchhoff(
-    F: np.ndarray, lam: np.ndarray, mu: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Return (tau, c) of the Saint Venant-Kirchhoff solid with Lame constants `lam`, `mu`
-    (MPa, scalars or (m,) arrays) at deformation gradients `F`."""
-    lam = np.asarray(lam, dtype=float)[..., None, None]
-    mu = np.asarray(mu, dtype=float)[..., None, None]
-    C = F.transpose(0, 2, 1) @ F
-    E = 0.5 * (C - _I)
-    S = lam * np.trace(E, axis1=1, axis2=2)[:, None, None] * _I + 2 * mu * E
-    tau = F @ S @ F.transpose(0, 2, 1)
-    b = F @ F.transpose(0, 2, 1)
-    c = lam[..., None, None] * np.einsum("mij,mkl->mijkl", b, b) + mu[..., None, None] * (
-        np.einsum("mik,mjl->mijkl", b, b) + np.einsum("mil,mjk->mijkl", b, b)
     )
     return tau, c
