@@ -70,18 +70,25 @@ def _held_bar(
     return nodes, conn, sets, material, step
 
 
-@pytest.mark.parametrize("element", ["C3D4", "C3D10", "C3D6", "C3D15", "C3D8", "C3D20"])
-def test_a_bar_in_uniaxial_tension_gives_hookes_law_exactly(element):
-    # sigma = E eps on every Gauss point, reaction = E eps A, lateral strain -nu eps.
-    nodes, conn, sets, material, step = _held_bar(element)
-    model = FEModel(
+def _held_bar_model(element: str, material: Material | None = None, **bar) -> FEModel:
+    """`_held_bar` (its keywords `bar`) as a model, of its own material or `material`."""
+    nodes, conn, sets, own, step = _held_bar(element, **bar)
+    material = material or own
+    return FEModel(
         nodes=nodes,
         blocks=(ElementBlock("bar", element, conn),),
         materials=(material,),
-        sections=(Section("bar", "m"),),
+        sections=(Section("bar", material.name),),
         node_sets=tuple(sets),
         steps=(step,),
     )
+
+
+@pytest.mark.parametrize("element", ["C3D4", "C3D10", "C3D6", "C3D15", "C3D8", "C3D20"])
+def test_a_bar_in_uniaxial_tension_gives_hookes_law_exactly(element):
+    # sigma = E eps on every Gauss point, reaction = E eps A, lateral strain -nu eps.
+    model = _held_bar_model(element)
+    nodes = model.nodes
     solution = solve(model)
     eps = 0.01 / 4.0
     assert solution.stress[0][..., 0] == pytest.approx(1000.0 * eps, rel=1e-9)
@@ -111,17 +118,8 @@ def _neo_hookean_uniaxial_force(stretch: float, C10: float, D1: float, area: flo
 
 
 def test_a_neo_hookean_wedge_bar_stretched_by_30_percent_matches_the_analytic_force():
-    nodes, conn, sets, _, step = _held_bar("C3D15", stretch_mm=1.2, nlgeom=True)
     cartilage = Material.neo_hookean("m", 0.28, 0.15)  # the study's Table 1 constants
-    model = FEModel(
-        nodes=nodes,
-        blocks=(ElementBlock("bar", "C3D15", conn),),
-        materials=(cartilage,),
-        sections=(Section("bar", "m"),),
-        node_sets=tuple(sets),
-        steps=(step,),
-    )
-    solution = solve(model)
+    solution = solve(_held_bar_model("C3D15", cartilage, stretch_mm=1.2, nlgeom=True))
     expected = _neo_hookean_uniaxial_force(1.3, 0.28, 0.15, 1.0)
     assert solution.reactions["end"][0] == pytest.approx(expected, rel=2e-5)
 
@@ -134,16 +132,7 @@ def test_a_linear_elastic_bar_stretched_by_30_percent_under_nlgeom_is_saint_vena
     # *ELASTIC in an NLGEOM step). Free laterally, uniaxially: S_yy = 0 gives E_yy = -nu
     # E_xx, so S_xx = E_young E_xx, and the force on the 1 mm^2 end is the first
     # Piola-Kirchhoff stress F_xx S_xx = 1.3 x 1000 x (1.3^2 - 1) / 2 = 448.5 N.
-    nodes, conn, sets, material, step = _held_bar(element, stretch_mm=1.2, nlgeom=True)
-    model = FEModel(
-        nodes=nodes,
-        blocks=(ElementBlock("bar", element, conn),),
-        materials=(material,),
-        sections=(Section("bar", "m"),),
-        node_sets=tuple(sets),
-        steps=(step,),
-    )
-    solution = solve(model)
+    solution = solve(_held_bar_model(element, stretch_mm=1.2, nlgeom=True))
     assert solution.reactions["end"][0] == pytest.approx(1.3 * 1000.0 * (1.3**2 - 1) / 2, rel=1e-6)
 
 
@@ -492,15 +481,11 @@ def test_a_stiff_sphere_pressed_on_an_elastic_block_makes_hertz_contact():
 
 
 def test_a_bar_crushed_beyond_its_length_names_the_element_that_turned_inside_out():
-    nodes, conn, sets, _, step = _held_bar("C3D15", stretch_mm=-4.4, nlgeom=True)
-    model = FEModel(
-        nodes=nodes,
-        blocks=(ElementBlock("bar", "C3D15", conn),),
-        materials=(Material.neo_hookean("m", 0.28, 0.15),),
-        sections=(Section("bar", "m"),),
-        node_sets=tuple(sets),
-        steps=(dataclasses.replace(step, minimum_increment=0.01),),
+    model = _held_bar_model(
+        "C3D15", Material.neo_hookean("m", 0.28, 0.15), stretch_mm=-4.4, nlgeom=True
     )
+    [step] = model.steps
+    model = dataclasses.replace(model, steps=(dataclasses.replace(step, minimum_increment=0.01),))
     with pytest.raises(SolverError, match=r"element \d+ of bar turned inside out"):
         solve(model)
 
