@@ -33,6 +33,13 @@ from vsurgery.surgery.plan import SurgicalPlan
 from vsurgery.model.build import ModelSettings, build_model
 from vsurgery.report.evaluation import evaluate
 
+def phases(diagnostics, seconds):
+    # the solve's seconds by phase (assembly, contact, linear solves), and the rest of
+    # Newton's work (reductions, line searches, bookkeeping) as newton_other
+    split = {k[: -len("_seconds")]: v for k, v in diagnostics.items()
+             if k.endswith("_seconds") and k != "linear_solve_seconds"}
+    return split | {"newton_other": seconds - sum(split.values())}
+
 source, case, size = sys.argv[1], sys.argv[2], float(sys.argv[3])
 registry = Registry(get_plugin_manager())
 plan = (SurgicalPlan.from_toml(source) if source.endswith(".toml")
@@ -58,7 +65,7 @@ if solution is not None:
     row |= {"increments": ev["solver"]["increments"],
             "newton": ev["solver"]["newton_iterations"],
             "equilibrium": ev["equilibrium_error"],
-            "phases_s": ev["solver"]["diagnostics"].get("seconds"),
+            "phases_s": phases(ev["solver"]["diagnostics"], seconds),
             "stabilisation_share": ev["solver"]["diagnostics"].get("stabilisation_energy_share"),
             "load_share": ev["load_share"],
             "implant_peak_MPa": ev.get("implant", {}).get("peak_von_mises_MPa")}
