@@ -1,7 +1,7 @@
 """The healthy wrist solved by the embedded solver and read joint by joint (issue 12), at the
 suite's coarse mesh (`coarse_settings`) and a tenth of the grip, ramped in increments of
-half of it: the full grip takes 7 to 12 minutes at this mesh (docs/evaluation.md), this
-under 4 beside another solve (5 increments, 31 Newton iterations; with the grip's own
+half of it: the full grip takes 6 to 9 minutes at this mesh (docs/evaluation.md), this
+about 3 beside another solve (5 increments, 31 Newton iterations; with the grip's own
 increments, a tenth of the step, 9 and 44 with the solver of 2026-12-24, and the same load
 shares to 0.01 points). Its
 load shares are checked against the study's literature values, as the study checks its
