@@ -201,6 +201,7 @@ def solve_increment(
                     f"{force_error / (allowed * scale_force):.0f} times its tolerance, after "
                     f"{iteration - 1} iterations (largest in {c.part_at(_worst(c, R, free))})"
                 )
+        t0 = time.perf_counter()  # the linear system is assembly too
         K = c.reduce_matrix(tangent)
         tangent = None  # only the reduced system is needed from here
         # the prescribed part of the correction: all of it on the first, none after
@@ -215,6 +216,7 @@ def solve_increment(
         )
         b = -(R + K @ step_presc)
         A, b = _apply_dirichlet(K, b, fixed, step_presc)
+        progress.timer.add("assembly", t0)
         t0 = time.perf_counter()
         # CG starts the first correction from the previous increment's, scaled to this
         # increment's size; each correction only needs to reduce the residual (inexact
