@@ -37,7 +37,7 @@ SCALE = 0.1
 
 pytestmark = pytest.mark.skipif(
     os.environ.get("VSURGERY_STUDY_TESTS") != "1",
-    reason="a wrist solve of 4 minutes: set VSURGERY_STUDY_TESTS=1 to run it",
+    reason="two wrist solves of 3 minutes each: set VSURGERY_STUDY_TESTS=1 to run them",
 )
 
 
