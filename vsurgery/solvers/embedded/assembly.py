@@ -94,31 +94,23 @@ def reference_gradients(
     return G, det * shape.weights
 
 
-def _all_pairs(n_nodes: int) -> tuple[np.ndarray, np.ndarray]:
-    """The node pairs (a, b) of an element of `n_nodes` nodes, row by row."""
-    return np.divmod(np.arange(n_nodes * n_nodes), n_nodes)
-
-
 def _chunks(n: int, per_element_bytes: int) -> list[slice]:
     size = max(1, CHUNK_BYTES // max(per_element_bytes, 1))
     return [slice(i, min(i + size, n)) for i in range(0, n, size)]
 
 
-def small_strain_stiffness(
-    G: np.ndarray, w: np.ndarray, lam: float, mu: float, pairs: tuple[np.ndarray, np.ndarray]
-) -> np.ndarray:
-    """Return the element stiffness blocks (nc, p, 3, 3), N/mm, of isotropic linear-elastic
-    elements with gradients `G` (nc, nq, nn, 3) and weights `w` (nc, nq), for the p node
-    pairs (a, b) = `pairs` (the others are their transposes)."""
+def small_strain_stiffness(G: np.ndarray, w: np.ndarray, lam: float, mu: float) -> np.ndarray:
+    """Return the element stiffness blocks (nc, nn, nn, 3, 3), N/mm, of isotropic
+    linear-elastic elements with gradients `G` (nc, nq, nn, 3) and weights `w` (nc, nq)."""
     nc, nq, nn, _ = G.shape
     Gs = G * np.sqrt(w)[:, :, None, None]
     A = Gs.reshape(nc, nq, nn * 3)
     M = np.matmul(A.transpose(0, 2, 1), A).reshape(nc, nn, 3, nn, 3)  # [a, i, b, j]
-    M = M.transpose(0, 1, 3, 2, 4)[:, pairs[0], pairs[1]]  # (nc, p, 3, 3)
+    M = M.transpose(0, 1, 3, 2, 4)  # [a, b, i, j]
     B = Gs.transpose(0, 2, 1, 3).reshape(nc, nn, nq * 3)
-    S = np.matmul(B, B.transpose(0, 2, 1))[:, pairs[0], pairs[1]]  # dNa . dNb
+    S = np.matmul(B, B.transpose(0, 2, 1))  # dNa . dNb
     K = np.multiply(M, lam)
-    K += mu * M.transpose(0, 1, 3, 2)
+    K += mu * M.swapaxes(-1, -2)
     for i in range(3):
         K[..., i, i] += mu * S
     return K
@@ -233,8 +225,7 @@ class SolidAssembler:
         # every node pair (a, b) of an element is scattered, both halves of the symmetric
         # element matrix: on the coarse wrist, mirroring a half afterwards (a gather over
         # the whole matrix) took 0.25 s an assembly, scattering the other half takes 0.05
-        self.pairs = {b.element_type: _all_pairs(b.shape.n_nodes) for b in blocks}
-        self.slots = [self._slots(b.connectivity, self.pairs[b.element_type]) for b in blocks]
+        self.slots = [self._slots(b.connectivity) for b in blocks]
         self.inverted = ""  # the element `nonlinear` found turned inside out, for messages
         # reference gradients of the finite-strain elements are kept: they are re-used at
         # every Newton iteration and are few (cartilage layers)
@@ -273,18 +264,17 @@ class SolidAssembler:
         graph.sort_indices()
         return graph.indptr.astype(np.int64), graph.indices.astype(np.int32)
 
-    def _slots(self, connectivity: np.ndarray, pairs) -> np.ndarray:
-        """Slot (ne, p) in the pattern of the node pairs (a, b) = `pairs` of each element."""
+    def _slots(self, connectivity: np.ndarray) -> np.ndarray:
+        """Slot (ne, nn nn) in the pattern of each element's node pairs (a, b), row by row."""
         row_of = np.repeat(np.arange(self.n_nodes, dtype=np.int64), np.diff(self.indptr))
         pattern_keys = row_of * self.n_nodes + self.indices
         ne, nn = connectivity.shape
         dtype = np.int32 if self.n_blocks < 2**31 else np.int64
-        slots = np.empty((ne, len(pairs[0])), dtype=dtype)
+        slots = np.empty((ne, nn * nn), dtype=dtype)
         for part in _chunks(ne, nn * nn * 16):
             c = connectivity[part].astype(np.int64)
-            slots[part] = np.searchsorted(
-                pattern_keys, c[:, pairs[0]] * self.n_nodes + c[:, pairs[1]]
-            )
+            keys = c[:, :, None] * self.n_nodes + c[:, None, :]
+            slots[part] = np.searchsorted(pattern_keys, keys.reshape(len(c), nn * nn))
         return slots
 
     def empty_data(self) -> np.ndarray:
@@ -292,7 +282,8 @@ class SolidAssembler:
         return np.zeros((self.n_blocks, 3, 3))
 
     def scatter(self, data: np.ndarray, slots: np.ndarray, K: np.ndarray) -> None:
-        """Add element blocks `K` (nc, p, 3, 3) at `slots` (nc, p) into `data`."""
+        """Add element blocks `K` (nc, nn, nn, 3, 3) at `slots` (nc, nn nn), the node pairs
+        (a, b) row by row, into `data`."""
         flat = (slots.astype(np.int64)[:, :, None] * 9 + np.arange(9)).ravel()
         np.add.at(data.reshape(-1), flat, K.reshape(-1))
 
@@ -315,7 +306,7 @@ class SolidAssembler:
                 G, w = reference_gradients(
                     block.shape, self.nodes[block.connectivity[part]], block
                 )
-                K = small_strain_stiffness(G, w, lam, mu, self.pairs[block.element_type])
+                K = small_strain_stiffness(G, w, lam, mu)
                 self.scatter(data, self.slots[k][part], K)
         return data
 
@@ -343,8 +334,8 @@ class SolidAssembler:
                     self.inverted = f"element {block.element_ids[worst]} of {block.name}"
                     return force, data, j_min
                 np.add.at(force, conn.ravel(), f.reshape(-1, 3))
-                if tangent:  # (nc, nn, nn, 3, 3) in the order of `_all_pairs`
-                    self.scatter(data, self.slots[k][part], K.reshape(len(conn), nn * nn, 3, 3))
+                if tangent:
+                    self.scatter(data, self.slots[k][part], K)
         return force, data, j_min
 
     def stresses(self, u: np.ndarray) -> list[np.ndarray]:
