@@ -227,8 +227,8 @@ class SolidAssembler:
         # the whole matrix) took 0.25 s an assembly, scattering the other half takes 0.05
         self.slots = [self._slots(b.connectivity) for b in blocks]
         self.inverted = ""  # the element `nonlinear` found turned inside out, for messages
-        # reference gradients of the finite-strain elements are kept: they are re-used at
-        # every Newton iteration and are few (cartilage layers)
+        # reference gradients of the finite-strain elements (the cartilage, and under NLGEOM
+        # every block) are kept: they are re-used at every Newton iteration
         self._reference: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         for k, block in enumerate(blocks):
             if not block.law.is_linear:
