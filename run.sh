@@ -73,6 +73,19 @@ setup() {
   fi
 }
 
+# study_workers [ARGS]: how many of a study's runs to compute side by side: one per core,
+# no more than the memory holds (a run at the demo resolution peaked at 4.1 GiB; 16 GiB is
+# the issue's bound for one at --full).
+study_workers() {
+  local per_run=6 cores memory
+  case " $* " in *" --full "*) per_run=16 ;; esac
+  cores=$(nproc 2>/dev/null || echo 1)
+  memory=$(awk '/^MemTotal:/ {print int($2 / 1048576)}' /proc/meminfo 2>/dev/null || echo 0)
+  local fit=$((memory / per_run))
+  local n=$((cores < fit ? cores : fit))
+  echo $((n < 1 ? 1 : n))
+}
+
 # compile_newest OUT: the newest releases that satisfy requirements.in, pinned with hashes.
 compile_newest() {
   local out=$1 tools="$here/.venv-tools"
@@ -115,8 +128,9 @@ case "$job" in
     [ $# -gt 0 ] && shift
     # The reference study on the shipped wrist: the healthy wrist and both four-corner
     # constructs under max grip and push-up, with the +-10% cancellous sensitivity, at the
-    # demo resolution (--full: the study's h = 1.8 mm); runs already done are cached.
-    "$venv/bin/vsurgery" run fca --out "$out" "$@"
+    # demo resolution (--full: the study's h = 1.8 mm); runs already done are cached. Its
+    # runs go side by side on the machine's cores (a solve uses one).
+    "$venv/bin/vsurgery" run fca --out "$out" --workers "$(study_workers "$@")" "$@"
     ;;
   test)
     debian_packages chromium
