@@ -72,7 +72,10 @@ class Cluster:
                 threads_per_worker=1,
                 processes=True,
                 host="127.0.0.1",
-                dashboard_address=None,
+                # the scheduler's HTTP server (health, metrics; a dashboard where bokeh is
+                # installed) on loopback too, on a free port: left to its default 8787,
+                # a second study on the machine warned that the port was taken
+                dashboard_address="127.0.0.1:0",
             ) as cluster,
             distributed.Client(cluster) as client,
         ):
