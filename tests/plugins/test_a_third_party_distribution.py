@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -233,12 +234,13 @@ def test_an_implant_ligament_model_load_case_material_and_reporter_all_take_effe
 @pytest.mark.calculix
 @pytest.mark.skipif(find_ccx() is None, reason="ccx is not installed")
 def test_a_study_on_a_local_dask_cluster_gives_the_numbers_of_one_run_in_process(
-    make_distribution, tmp_path, monkeypatch, capsys
+    make_distribution, tmp_path, monkeypatch, capfd
 ):
     """The acme study with a sensitivity (two runs), once in this process and once sent to
     a real local Dask cluster of two worker processes (`--workers 2`); the workers find
-    the distribution as this process does. Both use the same meshes (fTetWild's differ run
-    to run), each its own cache of runs, so that both compute every run."""
+    the distribution as this process does, and say which run their progress is of. Both
+    use the same meshes (fTetWild's differ run to run), each its own cache of runs, so
+    that both compute every run."""
     from vsurgery.cli import main
 
     make_distribution("acme-surgery", "1.0", {"acme": "acme_surgery"}, {"acme_surgery": ACME})
@@ -257,9 +259,12 @@ def test_a_study_on_a_local_dask_cluster_gives_the_numbers_of_one_run_in_process
     for mesh in here.glob("tetmesh-*"):
         (there / mesh.name).symlink_to(mesh)
     monkeypatch.setenv("VSURGERY_CACHE_DIR", str(there))
-    capsys.readouterr()
+    capfd.readouterr()
     assert main([*run, str(tmp_path / "on-dask"), "--workers", "2"]) == 0
-    assert "to the Dask scheduler at tcp://127.0.0.1:" in capsys.readouterr().err
+    said = capfd.readouterr().err
+    assert "to the Dask scheduler at tcp://127.0.0.1:" in said
+    for k, variation in ((1, "baseline"), (2, "plate-E-x0.5")):
+        assert re.search(rf"\[{k}/2\] [\w-]+--[\w-]+--{variation}: solving \d+ nodes", said)
     local, remote = (
         json.loads((tmp_path / name / "results.json").read_text())["runs"]
         for name in ("in-process", "on-dask")

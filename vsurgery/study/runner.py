@@ -258,10 +258,13 @@ def _compute(study, spec, registry, constructs, full, folder: Path, say) -> dict
     }
 
 
-def compute_run(study: Study, spec: RunSpec, full: bool, blocked: tuple[str, ...]) -> dict:
+def compute_run(
+    study: Study, spec: RunSpec, full: bool, blocked: tuple[str, ...], label: str = ""
+) -> dict:
     """Compute one run where it is sent (a Dask worker: `vsurgery.study.cluster`) and
     return its files and run.json's data, ``{"record": ..., "files": {name: bytes}}``, or
-    ``{"error": message}`` for a run that fails as a user's error does."""
+    ``{"error": message}`` for a run that fails as a user's error does; its progress
+    lines start with `label`."""
     import tempfile
 
     from vsurgery.plugins.manager import get_plugin_manager
@@ -272,7 +275,13 @@ def compute_run(study: Study, spec: RunSpec, full: bool, blocked: tuple[str, ...
         folder = Path(scratch)
         try:
             record = _compute(
-                study, spec, registry, Constructs(study, registry), full, folder, _say
+                study,
+                spec,
+                registry,
+                Constructs(study, registry),
+                full,
+                folder,
+                lambda what: _say(f"{label}: {what}" if label else what),
             )
         except VSurgeryError as exc:
             return {"error": str(exc)}
@@ -308,7 +317,7 @@ def run_study(
     constructs = Constructs(study, registry)
     specs = expand(study)
     store = cache_folder() / RUNS_FOLDER
-    entries, tells = [], []
+    entries, labels, tells = [], [], []
     started = time.perf_counter()
     for index, spec in enumerate(specs, start=1):
         label = constructs.label(spec.construct)
@@ -327,10 +336,8 @@ def run_study(
             }
         )
 
-        def tell(what: str, index=index, run_id=run_id) -> None:
-            say(f"[{index}/{len(specs)}] {run_id}: {what}")
-
-        tells.append(tell)
+        labels.append(f"[{index}/{len(specs)}] {run_id}")
+        tells.append(lambda what, label=labels[-1]: say(f"{label}: {what}"))
     todo = [k for k, entry in enumerate(entries) if not entry["cached"]]
     for k, entry in enumerate(entries):
         if entry["cached"]:
@@ -360,7 +367,9 @@ def run_study(
         with cluster.client() as client:
             say(f"sending {len(todo)} run(s) to the Dask scheduler at {client.scheduler.address}")
             futures = {
-                client.submit(compute_run, study, specs[k], full, cluster.blocked, pure=False): k
+                client.submit(
+                    compute_run, study, specs[k], full, cluster.blocked, labels[k], pure=False
+                ): k
                 for k in todo
             }
             for future in distributed.as_completed(futures):
