@@ -129,8 +129,11 @@ case "$job" in
     # The reference study on the shipped wrist: the healthy wrist and both four-corner
     # constructs under max grip and push-up, with the +-10% cancellous sensitivity, at the
     # demo resolution (--full: the study's h = 1.8 mm); runs already done are cached. Its
-    # runs go side by side on the machine's cores (a solve uses one).
-    "$venv/bin/vsurgery" run fca --out "$out" --workers "$(study_workers "$@")" "$@"
+    # runs go side by side on the machine's cores (a solve uses one), unless the caller
+    # says where (--workers N, --scheduler ADDRESS).
+    where=(--workers "$(study_workers "$@")")
+    case " $* " in *" --workers"* | *" --scheduler"*) where=() ;; esac
+    "$venv/bin/vsurgery" run fca --out "$out" "${where[@]}" "$@"
     ;;
   test)
     debian_packages chromium
