@@ -1,6 +1,7 @@
 """Where the push-up's free hand comes to rest, with the hand as one rigid body.
 
     .venv/bin/python benchmarks/push_up_rigid_hand.py [--only dorsal] [--held-turning]
+        [--moving triquetrum --moving pisiform]
 
 The study's push-up (100 N on the lunate and 100 N on the triquetrum, toward the carpus's
 dorsal side after 30 deg of extension; only the proximal radius and ulna held) leaves the
@@ -31,7 +32,9 @@ far the hand turned (deg) and about which axis (x radial, y proximal, z dorsal: 
 forearm's frame), the forces of what carries most (N; contact and compression springs
 negative) and the net force left on the hand (N: the penalty's kinks can stop the
 minimisation short). `--held-turning` holds the hand against turning (it may only
-translate), as muscles might. About 2 minutes a construct, after the model's build.
+translate), as muscles might. `--moving` names the bones that move as one instead (with
+their cartilage), everything else held and only the push on them applied: one carpal bone
+against its neighbours. About 2 minutes a construct, after the model's build.
 """
 
 from __future__ import annotations
@@ -69,17 +72,19 @@ UNBALANCED_N = 0.5
 
 
 class RigidHand:
-    """The push-up model `built` with everything but the forearm one rigid body, turned
-    about the lunate's centre (see the module)."""
+    """The push-up model `built` with everything but the forearm (or only the bones
+    `moving`, with their cartilage) one rigid body, turned about the lunate's centre (or
+    the moving bones' centroid where the lunate is held); see the module."""
 
-    def __init__(self, built) -> None:
+    def __init__(self, built, moving: tuple[str, ...] = ()) -> None:
         model, builder = built.model, built.builder
         bone_of = np.full(model.n_nodes, "", dtype=object)
         for body in builder.bodies.values():
             bone_of[body.nodes] = body.bone
-        hand = ~np.isin(bone_of, FOREARM)
+        hand = np.isin(bone_of, moving) if moving else ~np.isin(bone_of, FOREARM)
         x = self.nodes = model.nodes
-        self.centre = x[bone_of == "lunate"].mean(axis=0)
+        lunate = hand & (bone_of == "lunate")
+        self.centre = x[lunate if lunate.any() else hand].mean(axis=0)
         modulus = layer_modulus(builder.materials["cartilage"])
         thickness = {}
         for layer in built.records["cartilage"]:
@@ -142,7 +147,9 @@ class RigidHand:
             if crossing.any():
                 a, b = a[crossing], b[crossing]
                 self.connectors.append((x[np.where(hand[a], b, a)], x[np.where(hand[a], a, b)]))
-        self.loads = [(x[load.nodes], load.forces) for load in model.steps[0].loads]
+        self.loads = [
+            (x[load.nodes], load.forces) for load in model.steps[0].loads if hand[load.nodes].all()
+        ]
         self.push = sum(forces.sum(axis=0) for _, forces in self.loads)
 
     def moved(self, q: np.ndarray, points: np.ndarray) -> np.ndarray:
@@ -274,6 +281,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--only", choices=sorted(CONSTRUCTS), action="append")
     parser.add_argument("--held-turning", action="store_true")
+    parser.add_argument("--moving", action="append", metavar="BONE")
     parser.add_argument("--mesh-size", type=float, default=5.0)
     args = parser.parse_args()
     registry = Registry(get_plugin_manager())
@@ -287,11 +295,12 @@ def main() -> None:
         settings = ModelSettings(mesh_size=args.mesh_size, implant_mesh_size=1.2, envelope=0.4)
         built = build_model(plan.run(registry), registry, "push-up", settings=settings)
         start = time.perf_counter()
-        hand = RigidHand(built)
+        hand = RigidHand(built, tuple(args.moving or ()))
         print(json.dumps({"construct": name, "push_N": np.round(hand.push, 1).tolist(),
                           "pairs": [p["name"] for p in hand.pairs],
                           "stiffness_MPa_per_mm": [round(p["stiffness"], 2) for p in hand.pairs],
-                          "held_turning": args.held_turning}))  # fmt: skip
+                          "held_turning": args.held_turning,
+                          "moving": args.moving or "all but the forearm"}))  # fmt: skip
         rest(hand, args.held_turning)
         print(json.dumps({"construct": name, "seconds": round(time.perf_counter() - start, 1)}))
 
