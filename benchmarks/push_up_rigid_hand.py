@@ -41,7 +41,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 import time
 from pathlib import Path
 
@@ -93,6 +92,7 @@ class RigidHand:
                     layer["mean_thickness_mm"]
                 )
         interactions = {i.name: i for i in model.interactions}
+        joint_of = {r["pair"]: r["joint"] for r in built.records["joints"] if "pair" in r}
         self.pairs = []
         for pair in model.contacts:
             slave, master = model.surface_faces(pair.slave), model.surface_faces(pair.master)
@@ -104,8 +104,7 @@ class RigidHand:
             nodes, values, area = contact_points(hand_faces, x)
             triangles = MasterSurface(forearm_faces).triangles
             edges = x[triangles] - x[triangles[:, [1, 2, 0]]]
-            joint = re.sub(r"-contact$", "", pair.name)
-            layers = thickness.get(joint, 0.0)
+            layers = thickness.get(joint_of.get(pair.name), 0.0)
             k_n = interactions[pair.interaction].stiffness
             self.pairs.append(
                 {
@@ -113,7 +112,7 @@ class RigidHand:
                     "points": np.einsum("mk,mki->mi", values, x[nodes]),
                     "area": area,
                     "triangles": triangles,
-                    # the search radius the solver takes: two of the longest edges
+                    # the search radius, as the solver's: twice the longest edge
                     "radius": 2.0 * float(np.linalg.norm(edges, axis=2).max()),
                     "stiffness": 1.0 / (1.0 / k_n + layers / modulus),  # MPa/mm
                 }
