@@ -330,7 +330,9 @@ def build_model(
         nlgeom=True,
         time=1.0,
         initial_increment=0.1,
-        minimum_increment=1e-5,
+        # a thousandth of the load: below it a wrist's increments only creep (the free
+        # hand's push-up crept on at 1e-5 for most of an hour and failed all the same)
+        minimum_increment=1e-3,
         maximum_increment=0.25,
         max_increments=400,
         # the carpus slides on its cartilage at mu = 0.02: held by 1e-7 of its stiffness
