@@ -29,6 +29,7 @@ from vsurgery.fe.model import (
     Surface,
     Tie,
 )
+from vsurgery.solvers.embedded.holding import brief, listing
 from vsurgery.solvers.embedded.solver import _retry_cut, solve
 
 TITANIUM = Material.linear_elastic("titanium", 110000.0, 0.33)
@@ -209,7 +210,7 @@ def test_a_body_pushed_where_no_spring_resists_fails_naming_it_and_keeps_the_las
     pull = model.steps[0]
     push = replace(pull, name="push", loads=(_spread(b, [-10.0, 0, 0]),))
     with pytest.raises(
-        SolverError, match=r"step 'push'.*did not converge.*a, b are held only"
+        SolverError, match=r"step 'push'.*did not converge.*a; b are held only"
     ) as error:
         solve(replace(model, steps=(pull, push)))
     last = error.value.last_converged
@@ -232,6 +233,14 @@ def test_without_stabilisation_bodies_on_slack_springs_are_an_error():
     model, _, _ = _two_blocks_on_springs("tension", 10.0)
     with pytest.raises(SolverError, match="held only by contact or one-way springs"):
         solve(model, stabilisation=0.0)
+
+
+def test_a_body_of_many_parts_is_named_briefly_in_messages():
+    # a fused carpus is one body of some forty parts: its messages name the first few
+    carpus = "+".join(["lunate", "triquetrum", "capitate"] + [f"layer-{k}" for k in range(37)])
+    assert brief(carpus) == "lunate+triquetrum+capitate and 37 more parts"
+    assert brief("a+b+c+d") == "a+b+c+d"  # "and 1 more part" would be no shorter
+    assert listing(("a", carpus)) == "a; lunate+triquetrum+capitate and 37 more parts"
 
 
 def _block_on_base(mu: float, tangential: float, element: str = "C3D10"):

@@ -40,7 +40,7 @@ from vsurgery.solvers.embedded.assembly import (
     SolidAssembler,
     SolidBlock,
 )
-from vsurgery.solvers.embedded.holding import holding
+from vsurgery.solvers.embedded.holding import holding, listing
 from vsurgery.solvers.embedded.linsolve import LinearSolver, choose_method
 from vsurgery.solvers.embedded.shape import FACE_SHAPES, SHAPES
 from vsurgery.solvers.embedded.springs import SpringGroup, Springs
@@ -549,7 +549,7 @@ def _stabilisation(model, nodes, assembler, linear_data, factor: float, viscous:
     held = holding(model)
     if held.free:
         raise SolverError(
-            f"part(s) {', '.join(held.free)} are free: no boundary condition, tie, "
+            f"part(s) {listing(held.free)} are free: no boundary condition, tie, "
             "connector, spring or contact joins them to a support"
         )
     stab_nodes = np.zeros(model.n_nodes, dtype=bool)
@@ -559,7 +559,7 @@ def _stabilisation(model, nodes, assembler, linear_data, factor: float, viscous:
         return stab_nodes, stab_stiffness, stab_groups
     if factor <= 0:
         raise SolverError(
-            f"part(s) {', '.join(held.conditional)} are held only by contact or one-way "
+            f"part(s) {listing(held.conditional)} are held only by contact or one-way "
             "springs, which carry nothing until they engage, and stabilisation is off: "
             "the static problem is singular"
         )
@@ -575,7 +575,7 @@ def _stabilisation(model, nodes, assembler, linear_data, factor: float, viscous:
         mean = diag[body].mean() if diag[body].mean() > 0 else diag[diag > 0].mean()
         stab_stiffness[body] = factor * mean
     say(
-        f"stabilisation: body(ies) {', '.join(held.conditional)} are held only by contact "
+        f"stabilisation: body(ies) {listing(held.conditional)} are held only by contact "
         f"or one-way springs; soft springs of {factor:g} x the body's mean diagonal "
         "stiffness on each of their nodes, "
         + (

@@ -31,6 +31,22 @@ class Holding:
     free: tuple[str, ...]
 
 
+def brief(body: str, shown: int = 3) -> str:
+    """A body's name (its parts' names joined with '+') for a message: its first `shown`
+    parts and how many more there are. A wrist's carpus fused to its hand is one body of
+    some forty parts (bones, implant, cartilage layers), and its whole name made a solver's
+    error two thousand characters long."""
+    parts = body.split("+")
+    if len(parts) <= shown + 1:
+        return body
+    return f"{'+'.join(parts[:shown])} and {len(parts) - shown} more parts"
+
+
+def listing(bodies: tuple[str, ...]) -> str:
+    """Bodies' names for a message, each `brief`, separated by semicolons."""
+    return "; ".join(brief(b) for b in bodies)
+
+
 class _Union:
     def __init__(self, n: int) -> None:
         self.parent = np.arange(n)

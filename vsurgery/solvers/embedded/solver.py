@@ -67,7 +67,7 @@ from vsurgery.solvers.embedded.compiled import (
     Progress,
     compile_model,
 )
-from vsurgery.solvers.embedded.holding import holding
+from vsurgery.solvers.embedded.holding import brief, holding, listing
 from vsurgery.solvers.embedded.newton import (
     MAX_ITERATIONS,
     Diverged,
@@ -369,10 +369,10 @@ def _free_hint(c: CompiledModel, u: np.ndarray) -> str:
     hint = ""
     if np.isfinite(norm).all() and norm.max() > 0:
         body = held.bodies[int(held.node_body[int(np.argmax(norm))])]
-        hint = f"; the largest displacement is in {body}, which may be free to move"
+        hint = f"; the largest displacement is in {brief(body)}, which may be free to move"
     if held.conditional:
         hint += (
-            f" (bodies {', '.join(held.conditional)} are held only by contact or one-way "
+            f" (bodies {listing(held.conditional)} are held only by contact or one-way "
             "springs, which must hold them at the end of the step, when the stabilisation "
             "is gone)"
         )
