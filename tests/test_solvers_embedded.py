@@ -191,7 +191,7 @@ def test_a_tension_only_spring_chain_holds_bodies_through_stabilisation_then_alo
     assert solution.reactions["ground"] == pytest.approx([-10.0, 0, 0], abs=1e-4)
     share = solution.diagnostics["stabilisation_energy_share"]
     assert 0 < share < 0.05
-    assert any("stabilisation: body(ies) a, b" in line for line in solution.log)
+    assert any("stabilisation: body(ies) a; b" in line for line in solution.log)
     assert solution.increments[-1].time == pytest.approx(1.0)
 
 
