@@ -3,6 +3,7 @@ make_decks.py), each read and solved by both solvers: displacements and reaction
 within 1%, and each answer meets its own reference (equilibrium, or the exact value)."""
 
 import logging
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -10,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from vsurgery.errors import SolverError
 from vsurgery.fe.deck import parse_deck, read_deck
 from vsurgery.solvers import calculix
 from vsurgery.solvers.calculix import results
@@ -340,3 +342,35 @@ def test_a_punch_on_dampers_settles_to_equilibrium():
     assert all(i.converged for i in punch.increments)
     assert punch.reactions["BASE"][2] == pytest.approx(20.0, rel=SETTLED)
     assert punch.contact["contact-483"].normal_force == pytest.approx(20.0, rel=SETTLED)
+
+
+def test_a_punch_that_only_its_dampers_hold_sideways_stops_settling_named():
+    # the punch of the test above, let free along x on its frictionless contact and pushed
+    # 2 N that way: nothing but its dampers holds it there, so they carry that share of the
+    # load increment after increment, and settling stops after SETTLING_PATIENCE of them
+    # rather than after MAX_SETTLING, naming what the dampers still carry
+    import dataclasses
+
+    from vsurgery.fe.model import Boundary, NodalLoad
+    from vsurgery.solvers.embedded.solver import MAX_SETTLING, SETTLING_PATIENCE
+
+    model = read_deck(DECKS / "calculix-punch-force-c3d8.inp")
+    [step] = model.steps
+    held = tuple(
+        Boundary(b.nodes, (1,)) if b.nodes.upper() == "PTOP" else b for b in step.boundaries
+    )
+    assert held != step.boundaries
+    [control] = {int(n) for load in step.loads for n in load.nodes}
+    sideways = NodalLoad("sideways", np.array([control]), np.array([[2.0, 0.0, 0.0]]))
+    step = dataclasses.replace(
+        step, stabilisation=1e-2, boundaries=held, loads=(*step.loads, sideways)
+    )
+    with pytest.raises(SolverError, match="settling stalled") as stopped:
+        solve(dataclasses.replace(model, steps=(step,)))
+    # 2 N of the 22 N applied: 9.1 % of the load (summed in magnitude over the nodes)
+    assert re.search(r"still carries (9\.\d\d|[1-9]\d\.\d\d)% of the load", str(stopped.value))
+    # converged at the full load: the ramp's last increment and SETTLING_PATIENCE settling
+    # ones (some failed between them, solved again with the dampers cut by less)
+    increments = stopped.value.last_converged.increments
+    settled = [i for i in increments if i.converged and i.time >= 1.0 - 1e-9]
+    assert len(settled) == 1 + SETTLING_PATIENCE < MAX_SETTLING

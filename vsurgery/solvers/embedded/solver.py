@@ -24,7 +24,8 @@ keeps the last converged state (`SolverError.last_converged`). An increment that
 in few iterations lets the next one grow by half, up to the step's maximum. A settling
 increment (at the full load, the model's viscous dampers cut: `SETTLING_CUT`) that fails is
 not cut back in time, since it has none: its dampers are restored and cut by less, and
-`MAX_SETTLING_FAILURES` failures in a row stop the solve.
+`MAX_SETTLING_FAILURES` failures in a row stop the solve, as does settling that has not
+halved the dampers' share of the load over `SETTLING_PATIENCE` converged increments.
 
 Ties are exact: each tied slave node is eliminated, its displacement interpolated from the
 master face's nodes. Rigid connectors are penalty springs of the model's stated stiffness.
@@ -125,6 +126,13 @@ EASY_SETTLING = 8
 MAX_SETTLING_FAILURES = 3
 #: The weakest the dampers are made while settling, as a share of the step's own.
 WEAKEST_SETTLING = 1e-6
+#: Settling stops with an error when the dampers' share of the load has not halved over
+#: this many converged settling increments: a body that the dampers still carry is not
+#: held without them, and each further increment costs a Newton solve of the whole model
+#: (the dorsal wrist's free-hand push-up went from 86 % to 70 % in four, then spent half an
+#: hour failing; the radial construct's grip, bones at 5 mm, from 37.5 % to 29, 17, 4.6 and
+#: 0.23 %, settled at the next).
+SETTLING_PATIENCE = 4
 #: The weakest the stabilisation is made to meet `ENERGY_BOUND`, as a share of its initial
 #: stiffness: weaker, it no longer held the wrist's carpus while its joints closed (at 4e-4
 #: the next correction left 64 N of residual), and the bound is left a warning.
@@ -190,6 +198,7 @@ def run_step(
     dt_done = 0.0  # the last converged increment's, 0 until one has (no predictor)
     retry, cut = False, SETTLING_CUT
     failures = 0  # settling increments failed in a row
+    carried_before: list[float] = []  # the dampers' share at each settling increment's start
     inversion = ""  # the last element turned inside out since the last converged increment
     settling_step = SETTLING_STEP_MM
     while t < step.time * (1 - 1e-12) or (
@@ -207,6 +216,16 @@ def run_step(
             dt = min(dt, step.maximum_increment)
             lam = 1.0
             carried = _stab_load(c, progress, u, u_last, forces)
+            if not retry:
+                carried_before.append(carried)
+            if _stalled(carried_before):
+                message = (
+                    f"settling stalled: the stabilisation still carries {100 * carried:.2f}% "
+                    f"of the load, against {100 * carried_before[-1 - SETTLING_PATIENCE]:.2f}% "
+                    f"{SETTLING_PATIENCE} converged settling increments before (settling "
+                    "must halve it over as many): a body is not held without it"
+                )
+                raise _stopped(c, progress, u, states, f"step {step.name!r}: {message}")
             moved = np.linalg.norm(u - u_last, axis=1) * c.stab_nodes  # mm, held bodies only
             cut = _retry_cut(cut) if retry else _settling_cut(float(moved.max()), settling_step)
             progress.stab_scale = max(progress.stab_scale / cut, WEAKEST_SETTLING)
@@ -326,6 +345,13 @@ def _retry_cut(cut: float) -> float:
     bodies let move less): on the coarse healthy wrist a settling increment that left the
     dampers as they were failed, and solved again as it was it would fail again."""
     return cut**0.5 if cut >= 4.0 else cut / 2.0
+
+
+def _stalled(carried: list[float]) -> bool:
+    """Whether settling has stalled: the dampers' share of the load, `carried` at the
+    start of each settling increment after a converged one, not halved over the last
+    `SETTLING_PATIENCE` of them."""
+    return len(carried) > SETTLING_PATIENCE and carried[-1] > 0.5 * carried[-1 - SETTLING_PATIENCE]
 
 
 def _settling_step(step_mm: float, factor: float) -> float:
