@@ -474,14 +474,19 @@ def test_the_cli_writes_the_three_files(tmp_path, capsys):
     )
     deck = (out / "model.inp").read_text()
     assert "*ELEMENT, TYPE=C3D15, ELSET=lunate-cartilage-radius" in deck
-    # the joints closed by a clearance of 0, or left at the gaps they are meshed with
-    closed = "*CLEARANCE, MASTER=lunate-cartilage-radius-top, SLAVE=radius-cartilage-lunate-top"
+    # the joints closed by a clearance of 0, or left at the gaps they are meshed with; the
+    # side with fewer faces is the slave, and which that is varies with the meshing
+    layers = ("lunate-cartilage-radius-top", "radius-cartilage-lunate-top")
+    pair = summary["contact_pairs"]["radius-lunate-contact"]
+    assert {pair["slave"], pair["master"]} == set(layers)
+    closed = f"*CLEARANCE, MASTER={pair['master']}, SLAVE={pair['slave']}"
     assert closed in deck
     assert main([*args, "--joint-gaps", "geometric", "--out", str(tmp_path / "open")]) == 0
     pairs = json.loads((tmp_path / "open" / "model.json").read_text())["contact_pairs"]
     assert pairs["radius-lunate-contact"]["clearance_mm"] is None
-    assert summary["contact_pairs"]["radius-lunate-contact"]["clearance_mm"] == 0.0
-    assert "*CLEARANCE, MASTER=lunate" not in (tmp_path / "open" / "model.inp").read_text()
+    assert pair["clearance_mm"] == 0.0
+    open_deck = (tmp_path / "open" / "model.inp").read_text().splitlines()
+    assert not [line for line in open_deck if line.startswith("*CLEARANCE") and layers[0] in line]
 
 
 def test_the_cli_refuses_bad_input_and_writes_nothing(tmp_path, capsys):
