@@ -346,13 +346,13 @@ def test_a_punch_on_dampers_settles_to_equilibrium():
 
 def test_a_punch_that_only_its_dampers_hold_sideways_stops_settling_named():
     # the punch of the test above, let free along x on its frictionless contact and pushed
-    # 2 N that way: nothing but its dampers holds it there, so they carry that share of the
-    # load increment after increment, and settling stops after SETTLING_PATIENCE of them
-    # rather than after MAX_SETTLING, naming what the dampers still carry
+    # 10 N that way: nothing but its dampers holds it there, so they carry that share of
+    # the load increment after increment, and settling stops after SETTLING_PATIENCE of
+    # them rather than after MAX_SETTLING, naming what the dampers still carry
     import dataclasses
 
     from vsurgery.fe.model import Boundary, NodalLoad
-    from vsurgery.solvers.embedded.solver import MAX_SETTLING, SETTLING_PATIENCE
+    from vsurgery.solvers.embedded.solver import MAX_SETTLING, SETTLING_PATIENCE, STALLED_SHARE
 
     model = read_deck(DECKS / "calculix-punch-force-c3d8.inp")
     [step] = model.steps
@@ -361,14 +361,17 @@ def test_a_punch_that_only_its_dampers_hold_sideways_stops_settling_named():
     )
     assert held != step.boundaries
     [control] = {int(n) for load in step.loads for n in load.nodes}
-    sideways = NodalLoad("sideways", np.array([control]), np.array([[2.0, 0.0, 0.0]]))
+    sideways = NodalLoad("sideways", np.array([control]), np.array([[10.0, 0.0, 0.0]]))
     step = dataclasses.replace(
         step, stabilisation=1e-2, boundaries=held, loads=(*step.loads, sideways)
     )
     with pytest.raises(SolverError, match="settling stalled") as stopped:
         solve(dataclasses.replace(model, steps=(step,)))
-    # 2 N of the 22 N applied: 9.1 % of the load (summed in magnitude over the nodes)
-    assert re.search(r"still carries (9\.\d\d|[1-9]\d\.\d\d)% of the load", str(stopped.value))
+    # nothing but the dampers carries the 10 N along x, a third of the 30 N applied (summed
+    # in magnitude over the nodes); the punch also tips on its block, and they carry some
+    # of the push down too
+    carried = float(re.search(r"still carries ([\d.]+)% of the load", str(stopped.value))[1])
+    assert 100 * STALLED_SHARE < 100 / 3 < carried < 100
     # converged at the full load: the ramp's last increment and SETTLING_PATIENCE settling
     # ones (some failed between them, solved again with the dampers cut by less)
     increments = stopped.value.last_converged.increments

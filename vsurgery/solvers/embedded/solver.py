@@ -24,8 +24,9 @@ keeps the last converged state (`SolverError.last_converged`). An increment that
 in few iterations lets the next one grow by half, up to the step's maximum. A settling
 increment (at the full load, the model's viscous dampers cut: `SETTLING_CUT`) that fails is
 not cut back in time, since it has none: its dampers are restored and cut by less, and
-`MAX_SETTLING_FAILURES` failures in a row stop the solve, as does settling that has not
-halved the dampers' share of the load over `SETTLING_PATIENCE` converged increments.
+`MAX_SETTLING_FAILURES` failures in a row stop the solve, as does settling that leaves
+the dampers more than `STALLED_SHARE` of the load, not halved over `SETTLING_PATIENCE`
+converged increments.
 
 Ties are exact: each tied slave node is eliminated, its displacement interpolated from the
 master face's nodes. Rigid connectors are penalty springs of the model's stated stiffness.
@@ -126,12 +127,16 @@ EASY_SETTLING = 8
 MAX_SETTLING_FAILURES = 3
 #: The weakest the dampers are made while settling, as a share of the step's own.
 WEAKEST_SETTLING = 1e-6
-#: Settling stops with an error when the dampers' share of the load has not halved over
-#: this many converged settling increments: a body that the dampers still carry is not
-#: held without them, and each further increment costs a Newton solve of the whole model
-#: (the dorsal wrist's free-hand push-up went from 86 % to 70 % in four, then spent half an
-#: hour failing; the radial construct's grip, bones at 5 mm, from 37.5 % to 29, 17, 4.6 and
-#: 0.23 %, settled at the next).
+#: Settling stops with an error when the dampers still carry more than
+#: `STALLED_SHARE` of the load and that share has not halved over `SETTLING_PATIENCE`
+#: converged settling increments: a body so carried is not held without them, and each
+#: further increment costs a Newton solve of the whole model. Measured at 5 mm: the dorsal
+#: wrist's free-hand push-up went from 73.7 % to 47.0 % in four (before the rule it went
+#: on failing for most of an hour); the grips' dampers carry 17 to 49 % at the ramp's end
+#: and mostly under 5 % four increments later (the radial construct's: 37.5, 29, 17, 4.6,
+#: 0.23 %), but one meshing of the healthy wrist took them from 15.6 % to 12.3 % only,
+#: which is why a share this low is let settle on.
+STALLED_SHARE = 0.25
 SETTLING_PATIENCE = 4
 #: The weakest the stabilisation is made to meet `ENERGY_BOUND`, as a share of its initial
 #: stiffness: weaker, it no longer held the wrist's carpus while its joints closed (at 4e-4
@@ -221,9 +226,10 @@ def run_step(
             if _stalled(carried_before):
                 message = (
                     f"settling stalled: the stabilisation still carries {100 * carried:.2f}% "
-                    f"of the load, against {100 * carried_before[-1 - SETTLING_PATIENCE]:.2f}% "
-                    f"{SETTLING_PATIENCE} converged settling increments before (settling "
-                    "must halve it over as many): a body is not held without it"
+                    f"of the load (more than {100 * STALLED_SHARE:g}%), against "
+                    f"{100 * carried_before[-1 - SETTLING_PATIENCE]:.2f}% {SETTLING_PATIENCE} "
+                    "converged settling increments before (settling must halve it over as "
+                    "many): a body is not held without it"
                 )
                 raise _stopped(c, progress, u, states, f"step {step.name!r}: {message}")
             moved = np.linalg.norm(u - u_last, axis=1) * c.stab_nodes  # mm, held bodies only
@@ -349,9 +355,13 @@ def _retry_cut(cut: float) -> float:
 
 def _stalled(carried: list[float]) -> bool:
     """Whether settling has stalled: the dampers' share of the load, `carried` at the
-    start of each settling increment after a converged one, not halved over the last
-    `SETTLING_PATIENCE` of them."""
-    return len(carried) > SETTLING_PATIENCE and carried[-1] > 0.5 * carried[-1 - SETTLING_PATIENCE]
+    start of each settling increment after a converged one, above `STALLED_SHARE` and not
+    halved over the last `SETTLING_PATIENCE` of them."""
+    return (
+        len(carried) > SETTLING_PATIENCE
+        and carried[-1] > STALLED_SHARE
+        and carried[-1] > 0.5 * carried[-1 - SETTLING_PATIENCE]
+    )
 
 
 def _settling_step(step_mm: float, factor: float) -> float:
