@@ -375,5 +375,5 @@ def test_a_punch_that_only_its_dampers_hold_sideways_stops_settling_named():
     # converged at the full load: the ramp's last increment and SETTLING_PATIENCE settling
     # ones (some failed between them, solved again with the dampers cut by less)
     increments = stopped.value.last_converged.increments
-    settled = [i for i in increments if i.converged and i.time >= 1.0 - 1e-9]
+    settled = [i for i in increments if i.converged and i.time >= step.time * (1 - 1e-9)]
     assert len(settled) == 1 + SETTLING_PATIENCE < MAX_SETTLING

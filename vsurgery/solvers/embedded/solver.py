@@ -221,17 +221,18 @@ def run_step(
             dt = min(dt, step.maximum_increment)
             lam = 1.0
             carried = _stab_load(c, progress, u, u_last, forces)
-            if not retry:
+            if not retry:  # a retry starts from the state already judged
                 carried_before.append(carried)
-            if _stalled(carried_before):
-                message = (
-                    f"settling stalled: the stabilisation still carries {100 * carried:.2f}% "
-                    f"of the load (more than {100 * STALLED_SHARE:g}%), against "
-                    f"{100 * carried_before[-1 - SETTLING_PATIENCE]:.2f}% {SETTLING_PATIENCE} "
-                    "converged settling increments before (settling must halve it over as "
-                    "many): a body is not held without it"
-                )
-                raise _stopped(c, progress, u, states, f"step {step.name!r}: {message}")
+                if _stalled(carried_before):
+                    message = (
+                        f"settling stalled: the stabilisation still carries "
+                        f"{100 * carried:.2f}% of the load (more than "
+                        f"{100 * STALLED_SHARE:g}%), against "
+                        f"{100 * carried_before[-1 - SETTLING_PATIENCE]:.2f}% "
+                        f"{SETTLING_PATIENCE} converged settling increments before (settling "
+                        "must halve it over as many): a body is not held without it"
+                    )
+                    raise _stopped(c, progress, u, states, f"step {step.name!r}: {message}")
             moved = np.linalg.norm(u - u_last, axis=1) * c.stab_nodes  # mm, held bodies only
             cut = _retry_cut(cut) if retry else _settling_cut(float(moved.max()), settling_step)
             progress.stab_scale = max(progress.stab_scale / cut, WEAKEST_SETTLING)
